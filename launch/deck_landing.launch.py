@@ -6,7 +6,7 @@ the wind at the vehicle with the hangar air-wake), sim_node (starting 20 m aster
 landing spot, moving with the ship, in lockstep with the autopilot), autopilot_node in its
 deck-landing mode, and landing_referee, which prints the landing report (and writes it with
 its plot to out_dir) and ends the launch when the landing is judged.  The node parameters
-are those of shroudfan_sim.nodes.deck_landing.node_parameter_values (the same as
+are shroudfan_sim.nodes.deck_landing.launch_nodes (the parameters the same as
 `shroudfan-sim ros --scenario deck-landing`)."""
 
 import os
@@ -33,41 +33,16 @@ def _nodes(context):
         wod_direction=float(arg("wod_direction")),
         seed=int(arg("seed")),
     )
-    values = dl.node_parameter_values(dl.scenario(case), float(arg("real_time_factor")))
     sim_yaml = os.path.join(get_package_share_directory("shroudfan_sim"), "config", "sim.yaml")
-    referee = Node(
-        package="shroudfan_sim",
-        executable="landing_referee",
-        name="landing_referee",
-        output="screen",
-        parameters=[{**values["landing_referee"], "out_dir": arg("out_dir")}],
-    )
-    return [
-        Node(
-            package="shroudfan_sim",
-            executable="ship_node",
-            name="ship_node",
-            output="screen",
-            parameters=[{"use_sim_time": True, **values["ship_node"]}],
-        ),
-        Node(
-            package="shroudfan_sim",
-            executable="sim_node",
-            name="sim_node",
-            output="screen",
-            parameters=[sim_yaml, values["sim_node"]],
-        ),
-        Node(
-            package="shroudfan_sim",
-            executable="autopilot_node",
-            name="autopilot_node",
-            output="screen",
-            parameters=[values["autopilot_node"]],
-        ),
-        referee,
+    nodes = [
+        Node(package="shroudfan_sim", name=n["executable"], output="screen", **n)
+        for n in dl.launch_nodes(case, float(arg("real_time_factor")), arg("out_dir"), sim_yaml)
+    ]
+    referee = nodes[-1]  # the launch ends when the referee has judged the landing
+    return nodes + [
         RegisterEventHandler(
             OnProcessExit(target_action=referee, on_exit=[EmitEvent(event=Shutdown())])
-        ),
+        )
     ]
 
 

@@ -151,3 +151,14 @@ def test_the_same_case_alone_or_in_a_batch_lands_the_same():
     for key in ("height_m", "x_deck_m", "y_deck_m", "tilt_deg"):
         np.testing.assert_array_equal(alone[key], both[key])
     assert len(alone["t"]) == 600
+
+
+def test_a_referee_that_heard_nothing_reports_without_histories(vehicle):
+    """A ROS landing whose nodes did not start (sim_node exited early): the referee never
+    heard odom; its report and histories are still given (the launcher crashed here with an
+    IndexError, hiding the node's own error)."""
+    from shroudfan_sim.nodes import deck_landing as dl
+
+    ref = dl.Referee(vehicle, dl.scenario(landing.LandingCase(), vehicle))
+    assert ref.history() is None
+    assert "no touchdown within the scenario time" in ref.report()["failures"]

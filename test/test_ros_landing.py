@@ -114,6 +114,9 @@ def test_the_deck_landing_nodes_fly_the_approach_together(tmp_path):
     tilt = np.array([float(x["tilt_deg"]) for x in rows])
     phase = np.array([int(float(x["phase"])) for x in rows])
     assert t[-1] > 13.0 and len(t) > 1000
+    # the referee heard the first state (the launcher starts the autopilot, whose first
+    # command starts the lockstep run, only once the referee hears sim_node)
+    assert t[0] == 0.0
     assert x[0] == pytest.approx(-20.0, abs=0.5) and h[0] == pytest.approx(6.0, abs=0.6)
     station = phase == 1  # station keeping over the spot, after a 10.4 s approach
     assert np.count_nonzero(station) > 200, np.unique(phase)
@@ -122,6 +125,58 @@ def test_the_deck_landing_nodes_fly_the_approach_together(tmp_path):
     assert np.max(tilt) < 35.0
     assert (out / "landing_ros.png").stat().st_size > 10000
     assert "deck landing: sea state 4" in r.stdout
+
+
+def test_the_deck_landing_autopilot_holds_the_lockstep_until_its_deck_inputs_are_there():
+    """Found by flying `make land` over and over (3 of 6 runs failed on a quiet machine): when
+    the autopilot's deck_pose subscription matched ship_node's publisher late, it flew the
+    open-loop trim, one command per odom, so the lockstep simulation ran on without the
+    autopilot's deck input for 2.8 s of sim time; the vehicle fell 5.5 m onto the (phantom)
+    deck plane astern.  Now it sends no command at all until deck_pose, deck_relative and
+    wrench/contact have publishers: without ship_node, sim_node stays at t = 0 and the
+    autopilot says what it waits for; with ship_node started, the landing goes on."""
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import String
+
+    from shroudfan_sim.landing import LandingCase
+    from shroudfan_sim.model.params import config_file
+    from shroudfan_sim.model.vehicle import Vehicle
+    from shroudfan_sim.nodes import deck_landing as dl
+
+    args = dl.node_parameters(dl.scenario(LandingCase(sea_state=3, wod_speed=5), Vehicle()), 0)
+    dom = domain_id(705)
+    env = dict(os.environ, ROS_DOMAIN_ID=str(dom), PYTHONPATH=ROOT, PYTHONUNBUFFERED="1")
+
+    def node(module, ros_args):
+        cmd = [sys.executable, "-m", f"shroudfan_sim.nodes.{module}", "--ros-args", *ros_args]
+        return subprocess.Popen(
+            cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+        )
+
+    sim = node("sim_node", ["--params-file", config_file("sim.yaml"), *args["sim_node"]])
+    ap = node("autopilot_node", args["autopilot_node"])
+    procs = [sim, ap]
+    lis = Listener(dom)
+    try:
+        lis.listen(Odometry, "odom")
+        lis.listen(JointState, "controls")
+        lis.listen(String, "landing/phase")
+        # the autopilot is up (its phase publisher comes after its scenario is built) and
+        # hears odom; then 5 s (more than its 3 s before it tells what it waits for)
+        assert lis.spin_until(
+            lambda: lis.node.count_publishers("landing/phase") > 0 and lis.msgs["odom"], 120
+        )
+        lis.spin(5.0)
+        assert lis.msgs["odom"] and not lis.msgs["controls"], len(lis.msgs["controls"])
+        assert all(stamp(m) == 0.0 for m in lis.msgs["odom"])
+        procs.append(node("ship_node", args["ship_node"]))
+        assert lis.spin_until(lambda: lis.msgs["landing/phase"], 120)
+        assert lis.spin_until(lambda: stamp(lis.msgs["odom"][-1]) > 1.0, 60)
+        assert lis.msgs["landing/phase"][0].data == "approach"
+    finally:
+        lis.close()
+        texts = [stop(p) for p in procs]
+    assert "waiting for publishers of deck_pose before the first command" in texts[1], texts[1]
 
 
 def _every_topic_of_the_landing_bag_decodes(bag):
@@ -160,38 +215,62 @@ def test_the_autopilot_refuses_an_unknown_scenario():
     assert "scenario" in text and "carrier" in text
 
 
+def _entry_points():
+    """{executable: module} of setup.py's console scripts (what a ROS install puts in
+    lib/shroudfan_sim)."""
+    import re
+
+    text = open(os.path.join(ROOT, "setup.py"), encoding="utf-8").read()
+    return dict(re.findall(r'"(\w+) = (shroudfan_sim\.nodes\.\w+):main"', text))
+
+
+def _launch_ros_args(parameters):
+    """The ROS arguments launch_ros gives a Node of these parameters (a file, then dicts)."""
+    from shroudfan_sim.nodes import deck_landing as dl
+
+    args = []
+    for p in parameters:
+        args += ["--params-file", p] if isinstance(p, str) else dl.ros_args(p)
+    return args
+
+
 def test_the_launch_files_nodes_with_the_referee_judge_a_landing(tmp_path):
-    """What launch/deck_landing.launch.py starts, as processes: ship_node, sim_node,
-    autopilot_node with deck_landing.node_parameters, and landing_referee, which judges the
-    run from the topics, prints the report and exits (1: no touchdown in its 5 s)."""
+    """What launch/deck_landing.launch.py starts (deck_landing.launch_nodes: ship_node,
+    sim_node, autopilot_node and landing_referee with their parameters), as processes of
+    the installed executables' modules: the referee judges the run from the topics, prints
+    the report and exits (1: no touchdown in its 5 s)."""
     import py_compile
 
     from shroudfan_sim.landing import LandingCase
     from shroudfan_sim.model.params import config_file
     from shroudfan_sim.nodes import deck_landing as dl
 
-    py_compile.compile(os.path.join(ROOT, "launch", "deck_landing.launch.py"), doraise=True)
-    from shroudfan_sim.model.vehicle import Vehicle
-
+    launch_file = os.path.join(ROOT, "launch", "deck_landing.launch.py")
+    py_compile.compile(launch_file, doraise=True)
+    assert "dl.launch_nodes(" in open(launch_file, encoding="utf-8").read()
+    out = tmp_path / "ref"
     case = LandingCase(sea_state=3, wod_speed=5, seed=2)
-    args = dl.node_parameters(dl.scenario(case, Vehicle()), 0.0)
+    nodes = dl.launch_nodes(case, 0.0, str(out), config_file("sim.yaml"))
+    assert [n["executable"] for n in nodes] == [
+        "ship_node",
+        "sim_node",
+        "autopilot_node",
+        "landing_referee",
+    ]
+    modules = _entry_points()
+    args = {n["executable"]: _launch_ros_args(n["parameters"]) for n in nodes}
     assert "lockstep:=true" in args["sim_node"] and "landing.seed:=2" in args["landing_referee"]
+    assert args["sim_node"][:2] == ["--params-file", config_file("sim.yaml")]
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id(704)), PYTHONPATH=ROOT)
 
-    def node(module, ros_args):
-        cmd = [sys.executable, "-m", f"shroudfan_sim.nodes.{module}", "--ros-args", *ros_args]
+    def node(executable, extra=()):
+        cmd = [sys.executable, "-m", modules[executable], "--ros-args", *args[executable]]
         return subprocess.Popen(
-            cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+            [*cmd, *extra], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
         )
 
-    out = tmp_path / "ref"
-    ref_args = args["landing_referee"] + ["-p", "duration:=5.0", "-p", f"out_dir:={out}"]
-    referee = node("deck_landing", ref_args)
-    procs = [
-        node("ship_node", args["ship_node"]),
-        node("sim_node", ["--params-file", config_file("sim.yaml"), *args["sim_node"]]),
-        node("autopilot_node", args["autopilot_node"]),
-    ]
+    referee = node("landing_referee", ["-p", "duration:=5.0"])
+    procs = [node(n) for n in ("ship_node", "sim_node", "autopilot_node")]
     try:
         referee.wait(timeout=240)
     finally:

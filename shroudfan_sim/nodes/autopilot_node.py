@@ -9,7 +9,10 @@ low hover tracking the deck, touchdown on a quiescent deck):
   sub odom, rotor_inflow, deck_relative (geometry_msgs/PoseStamped, deck frame), deck_pose
   (geometry_msgs/PoseStamped: the deck's attitude and, from successive poses, its velocity),
   wrench/contact (geometry_msgs/WrenchStamped: weight on wheels);
-  pub controls (one per odom message: sim_node runs in lockstep), landing/phase
+  pub controls (one per odom message: sim_node runs in lockstep; none until deck_pose,
+  deck_relative and wrench/contact have publishers, so that a lockstep simulation does not
+  run ahead of a late-discovered input; then the trim until the first deck_pose and a
+  deck_relative that agrees with it), landing/phase
   (std_msgs/String: the procedure's phase, "(forced)" when the touchdown was forced without
   a quiescent deck).
 Its clock is the simulator's /clock (use_sim_time is set).
@@ -127,20 +130,31 @@ def _deck_landing(node, veh, state, publish):
     sc = dl.scenario(dl.declare_case(node), veh)
     pilot = dl.TopicAutopilot(veh, sc)
     pub_phase = node.create_publisher(String, "landing/phase", 10)
-    node.create_subscription(PoseStamped, "deck_pose", pilot.on_deck, 10)
-    node.create_subscription(
-        PoseStamped, "deck_relative", lambda m: pilot.on_relative(m, state["x"]), 10
-    )
 
     def on_contact(m):
         if state["x"] is not None:
             pilot.on_contact(m, state["x"])
 
-    node.create_subscription(WrenchStamped, "wrench/contact", on_contact, 10)
+    inputs = {
+        "deck_pose": node.create_subscription(PoseStamped, "deck_pose", pilot.on_deck, 10),
+        "deck_relative": node.create_subscription(
+            PoseStamped, "deck_relative", lambda m: pilot.on_relative(m, state["x"]), 10
+        ),
+        "wrench/contact": node.create_subscription(
+            WrenchStamped, "wrench/contact", on_contact, 10
+        ),
+    }
+    waiting = dl.InputWait(node.get_logger())
 
     def tick():
         x = state["x"]
-        if not pilot.ready():  # no deck yet: hold the trim (it advances a lockstep simulation)
+        if not pilot.ready():
+            # no deck yet: no command at all until every input has a publisher (a lockstep
+            # simulation waits meanwhile; a deck_pose publisher discovered late would
+            # otherwise leave the vehicle on an open-loop trim for seconds), then the trim
+            # until the first deck_pose and an agreeing deck_relative (a few periods)
+            if waiting.missing(inputs):
+                return
             publish(pilot.ap.gains.u_trim[0])
             return
         pilot.h_over_r = state["hr"] if state["hr"] is not None else math.nan

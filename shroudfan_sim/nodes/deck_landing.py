@@ -95,18 +95,43 @@ def node_parameter_values(sc: Scenario, real_time_factor=1.0) -> dict:
     }
 
 
-def node_parameters(sc: Scenario, real_time_factor=1.0) -> dict:
-    """{node: [ros args]} of node_parameter_values."""
+def ros_args(values: dict) -> list:
+    """``-p name:=value`` ROS arguments of a {parameter: value} dict (floats with their repr,
+    so that an integral float stays a double)."""
 
     def arg(k, v):
         if isinstance(v, bool):
             v = "true" if v else "false"
         return ["-p", f"{k}:={v!r}" if isinstance(v, float) else f"{k}:={v}"]
 
+    return [a for k, v in values.items() for a in arg(k, v)]
+
+
+def node_parameters(sc: Scenario, real_time_factor=1.0) -> dict:
+    """{node: [ros args]} of node_parameter_values."""
     return {
-        name: [a for k, v in values.items() for a in arg(k, v)]
+        name: ros_args(values)
         for name, values in node_parameter_values(sc, real_time_factor).items()
     }
+
+
+def launch_nodes(case: landing.LandingCase, real_time_factor=1.0, out_dir="", sim_yaml=""):
+    """What launch/deck_landing.launch.py starts: a list of {executable, name, parameters}
+    (parameters as launch_ros takes them: a parameter file's path, then a dict), the
+    referee last (the launch ends when it exits)."""
+    from ..model.vehicle import Vehicle
+
+    values = node_parameter_values(scenario(case, Vehicle()), real_time_factor)
+    sim_params = ([sim_yaml] if sim_yaml else []) + [values["sim_node"]]
+    return [
+        {"executable": "ship_node", "parameters": [{"use_sim_time": True, **values["ship_node"]}]},
+        {"executable": "sim_node", "parameters": sim_params},
+        {"executable": "autopilot_node", "parameters": [values["autopilot_node"]]},
+        {
+            "executable": "landing_referee",
+            "parameters": [{**values["landing_referee"], "out_dir": str(out_dir)}],
+        },
+    ]
 
 
 def deck_from_pose(msg):
@@ -199,6 +224,34 @@ class TopicAutopilot:
         return U[0], int(self.ap.phase[0])
 
 
+class InputWait:
+    """Whether a node's input subscriptions ({topic: subscription}) all have publishers; the
+    ones still missing are logged (once, after ``after`` s of waiting, and again every
+    ``every`` s) so that a user who has not started ship_node sees why nothing moves."""
+
+    def __init__(self, logger, after=3.0, every=10.0):
+        import time
+
+        self.logger, self.after, self.every, self.clock = logger, after, every, time.monotonic
+        self.since = None
+        self.told = -math.inf
+
+    def missing(self, subscriptions) -> list:
+        gone = [t for t, s in subscriptions.items() if s.get_publisher_count() == 0]
+        if not gone:
+            return gone
+        now = self.clock()
+        if self.since is None:
+            self.since = now
+        if now - self.since >= self.after and now - self.told >= self.every:
+            self.told = now
+            self.logger.warning(
+                f"waiting for publishers of {', '.join(gone)} before the first command "
+                "(a lockstep simulation holds meanwhile)"
+            )
+        return gone
+
+
 class Referee:
     """The landing report of a run over the topics: TouchdownMonitor on the vehicle's odom,
     the ship model of the scenario (the same motion ship_node publishes) and wrench/contact;
@@ -260,7 +313,11 @@ class Referee:
         return rep
 
     def history(self):
-        return landing.history_of(self.hist, 0) if self.hist is not None else None
+        """The time histories (None when not recorded, or before the first odom: a run
+        whose nodes did not start)."""
+        if self.hist is None or not self.hist["t"]:
+            return None
+        return landing.history_of(self.hist, 0)
 
 
 class RefereeNode:
@@ -283,8 +340,14 @@ class RefereeNode:
         Referee(vehicle, sc, record=True).update(0.0, x0)
         self.ref = Referee(vehicle, sc, record=True)
         self.x, self.t, self.done, self.forced, self.phase = None, None, False, False, "-"
-        node.create_subscription(Odometry, "odom", self._on_odom, 50)
-        node.create_subscription(WrenchStamped, "wrench/contact", self._on_contact, 50)
+        # the simulator's topics the judgement needs (what a launcher waits for before it
+        # starts the autopilot, so that the referee hears the run from its first state)
+        self.sim_inputs = {
+            "odom": node.create_subscription(Odometry, "odom", self._on_odom, 50),
+            "wrench/contact": node.create_subscription(
+                WrenchStamped, "wrench/contact", self._on_contact, 50
+            ),
+        }
         node.create_subscription(String, "landing/phase", self._on_phase, 50)
         node.create_subscription(JointState, "controls", self._on_controls, 50)
 

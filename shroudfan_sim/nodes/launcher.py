@@ -41,53 +41,73 @@ def _sim_args(extra, record_bag=""):
     return args
 
 
+def _spawn(cmd):
+    """A node as a child that gets SIGTERM when the launcher dies."""
+    from .common import set_parent_death_signal
+
+    return subprocess.Popen(cmd, preexec_fn=set_parent_death_signal)
+
+
 def _start(cmds):
-    """The nodes as children that get SIGTERM when the launcher dies, and the stop event set
-    by the launcher's SIGINT/SIGTERM."""
+    """The nodes as children (_spawn), and the stop event set by the launcher's
+    SIGINT/SIGTERM."""
     import threading
 
-    from .common import install_stop_handlers, set_parent_death_signal
+    from .common import install_stop_handlers
 
     stop = threading.Event()
     install_stop_handlers(stop)
-    procs = [subprocess.Popen(c, preexec_fn=set_parent_death_signal) for c in cmds]
-    return procs, stop
+    return [_spawn(c) for c in cmds], stop
 
 
-def _supervise(procs, node, stop, wall_limit, tick, out):
-    """Spin the launcher's node until ``tick()`` says the run is over, a node exits early
-    (exit code 1), the wall-clock limit passes or a stop signal comes; then end the node and
-    the children (SIGTERM, SIGKILL after 10 s).  Returns the exit code."""
+EXITED, TICKED, WALL_LIMIT, STOPPED = "exited", "ticked", "wall limit", "stopped"
+
+
+def _spin(procs, node, stop, wall_limit, tick, out):
+    """Spin the launcher's node until ``tick()`` is true (TICKED), a node exits early
+    (EXITED), the wall-clock limit passes (WALL_LIMIT) or a stop signal comes (STOPPED)."""
     import rclpy
 
     t0 = time.monotonic()
-    rc = 0
     try:
         while not stop.is_set():
             if time.monotonic() - t0 > wall_limit:
                 out(f"stopped after {wall_limit:.0f} s of wall time")
-                break
+                return WALL_LIMIT
             rclpy.spin_once(node, timeout_sec=0.05)
             if any(p.poll() is not None for p in procs):
                 out("a node exited early")
-                rc = 1
-                break
+                return EXITED
             if tick():
-                break
+                return TICKED
     except KeyboardInterrupt:
         pass
+    return STOPPED
+
+
+def _end(procs, node):
+    """End the launcher's node and the children (SIGTERM, SIGKILL after 10 s)."""
+    import rclpy
+
+    node.destroy_node()
+    rclpy.try_shutdown()
+    for p in procs:
+        if p.poll() is None:
+            p.terminate()
+    for p in procs:
+        try:
+            p.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            p.kill()
+
+
+def _supervise(procs, node, stop, wall_limit, tick, out):
+    """_spin, then _end; the exit code: 1 when a node exited early, else 0."""
+    try:
+        why = _spin(procs, node, stop, wall_limit, tick, out)
     finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-        for p in procs:
-            if p.poll() is None:
-                p.terminate()
-        for p in procs:
-            try:
-                p.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                p.kill()
-    return rc
+        _end(procs, node)
+    return 1 if why == EXITED else 0
 
 
 def run(duration=42.0, real_time_factor=1.0, autopilot=True, record_bag="", out=print):
@@ -206,16 +226,17 @@ def fly_deck_landing(case, real_time_factor=1.0, record_bag="", duration=None, o
         [
             _node_cmd("ship_node", *args["ship_node"]),
             _node_cmd("sim_node", *_sim_args(args["sim_node"], record_bag)),
-            _node_cmd("autopilot_node", "-p", "status_period_s:=1e9", *args["autopilot_node"]),
         ]
     )
     duration = float(sc.cfg["scenario.duration"] if duration is None else duration)
-    out(
-        f"shroudfan_sim deck landing: ship_node + sim_node + autopilot_node "
-        f"(ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')}): sea state {case.sea_state}, "
-        f"wind over deck {case.wod_speed:g} m/s from {case.wod_direction:g} deg, seed {case.seed}"
-    )
     wall_limit = 180.0 + 3.0 * duration / (real_time_factor if real_time_factor > 0 else 1.0)
+    # the autopilot (whose first command starts the lockstep simulation) only once the
+    # referee hears sim_node: a referee discovered late would miss the start of the run
+    t0 = time.monotonic()
+
+    def heard():
+        return all(s.get_publisher_count() > 0 for s in ref.sim_inputs.values())
+
     last = [-1.0]
 
     def tick():
@@ -226,6 +247,13 @@ def fly_deck_landing(case, real_time_factor=1.0, record_bag="", duration=None, o
             out(ref.status())
         return False
 
-    rc = _supervise(procs, node, stop, wall_limit, tick, out)
+    autopilot = _node_cmd("autopilot_node", "-p", "status_period_s:=1e9", *args["autopilot_node"])
+    try:
+        why = _spin(procs, node, stop, wall_limit, heard, out)
+        if why == TICKED:
+            procs.append(_spawn(autopilot))
+            why = _spin(procs, node, stop, wall_limit - (time.monotonic() - t0), tick, out)
+    finally:
+        _end(procs, node)
     rep, hist = ref.result()
-    return rc, rep, hist
+    return (1 if why == EXITED else 0), rep, hist
