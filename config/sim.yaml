@@ -20,6 +20,11 @@
       speed: 0.0                # m/s along the heading (air), 0-60
       h_over_r: 5.4545          # c.g. height over the deck / rotor radius R = 0.55 m (3 m)
       deck_height: 0.0          # m, ENU z of the deck
+    deck:                       # the deck deck_pose gives: a finite flight deck, the sea beyond
+      aft_length: 0.0           # m from the deck_pose point (the spot) aft to the edge; 0: no edge
+      fore_length: 0.0          # m forward to the edge (0: none)
+      half_width: 0.0           # m to each side edge (0: none); all 0: the deck plane is unbounded
+      beyond_height: 0.0        # m, ENU z of the flat surface beyond the edges (the mean sea level)
     odom_frame: odom
     base_frame: base_link
     record_bag: ""              # a directory (must not exist): record a rosbag2 of every published topic

@@ -199,6 +199,14 @@ class SimCore:
     ship: object = None
     wind: object = None
     env_period: float = 0.01
+    # a flight deck of finite size (the model-only landing's): (aft, fore, half width) in m,
+    # in the deck frame from the deck's point (the deck_pose position: the landing spot),
+    # each 0 or inf for no edge on that side (None: the deck plane is unbounded); beyond its
+    # edges the ground is the flat surface at ENU z = beyond_height (the mean sea level).
+    # Where the vehicle's c.g. is (over the deck or beyond) is checked every env_period; the
+    # initial flat deck (initial.deck_height, before the first pose) has no edges.
+    deck_extent: tuple = None
+    beyond_height: float = 0.0
     # the sensors (model.sensors.SensorSuite for one vehicle, or None): sampled between steps
     # at their sample times (the integration is cut there), drained with ``pop_sensors``
     sensors: object = None
@@ -214,6 +222,17 @@ class SimCore:
             raise ValueError("'command_timeout' must be >= 0 (0: no timeout)")
         self.deck_jump_limit = _finite("deck_jump_limit", self.deck_jump_limit)
         self.env_period = _finite("env_period", self.env_period)
+        self.beyond_height = _finite("beyond_height", self.beyond_height)
+        if self.deck_extent is not None:
+            ext = [float(a) for a in self.deck_extent]
+            if len(ext) != 3 or not all(a >= 0.0 for a in ext):  # (NaN fails too)
+                raise ValueError(
+                    "'deck_extent' must be (aft, fore, half width) >= 0 m, "
+                    f"got {self.deck_extent!r}"
+                )
+            self.deck_extent = tuple(a if a > 0.0 else math.inf for a in ext)
+            if all(math.isinf(a) for a in self.deck_extent):
+                self.deck_extent = None
         if self.env_period <= 0:
             raise ValueError(f"'env_period' must be > 0, got {self.env_period!r}")
         self.lockstep_steps = int(self.lockstep_steps)
@@ -333,6 +352,10 @@ class SimCore:
         self._deck_quat = np.array([1.0, 0.0, 0.0, 0.0])
         self._pose_quat = self._deck_quat
         self._pose_age = 0.0  # s: how late the pose being checked arrived
+        # beyond the finite deck's edges the environment row holds the surface beyond; the
+        # deck plane is kept here then (its row, and the sim time it is of)
+        self.beyond_deck = False
+        self._deck_kept = None
         R = self.vehicle.params.R
         if ic.mode == "deck":
             feet = float(
@@ -412,11 +435,13 @@ class SimCore:
         if self.ship is not None:
             spot = getattr(self.ship, "spot", None)
             if spot is None:
-                self.E[0, _GS] = self.ship.ground_plane(self.t)
+                self._set_deck_row(self.ship.ground_plane(self.t))
             else:
                 s = spot(self.t)
-                self.E[0, _GS] = s.ground_plane()
+                self._set_deck_row(s.ground_plane())
                 self._deck_quat = np.asarray(s.quat, dtype=float)
+        if self.deck_extent is not None:
+            self._deck_or_beyond()
         override = self._wind_override
         if override is not None and self.t - override[0] <= WIND_OVERRIDE_TIMEOUT:
             self.E[0, _WIND] = override[1]
@@ -427,6 +452,52 @@ class SimCore:
         else:
             self.E[0, _WIND] = 0.0
         self._env_next = self.t + self.env_period
+
+    # -- the deck plane, and the surface beyond a finite deck ---------------------------------
+    def deck_row(self):
+        """The deck plane now (slots.GROUND: point, normal, velocity, normal rate; NED): the
+        environment row's ground over the deck, the kept one moved on to now beyond it."""
+        if not self.beyond_deck:
+            return self.E[0, _GS]
+        g, t = self._deck_kept
+        if self.t != t:
+            dt = self.t - t
+            g[_GPOINT] += g[_GVEL] * dt  # (the kernel's motion of the plane, dynamics._env_at)
+            n = g[_GNORMAL] + g[_GNDOT] * dt
+            g[_GNORMAL] = n / np.linalg.norm(n)
+            self._deck_kept = (g, self.t)
+        return g
+
+    def _set_deck_row(self, g):
+        if self.beyond_deck:
+            self._deck_kept = (np.array(g, dtype=float), self.t)
+        else:
+            self.E[0, _GS] = g
+
+    def _set_deck_rates(self, vel, ndot):
+        g = self.deck_row()
+        g[_GVEL] = vel
+        g[_GNDOT] = ndot
+
+    def _deck_or_beyond(self):
+        """The ground under the vehicle's c.g.: the deck plane over the finite deck, the flat
+        surface at beyond_height beyond its edges (landing.fly_batch's rule, there with the
+        ship's own lever arm)."""
+        g = self.deck_row()
+        if self._deck_last is None and self.ship is None:
+            over = True  # the initial flat deck (before the first pose) has no edges
+        else:
+            C = quat_to_dcm(self.deck_quat_ned())  # deck FRD -> NED
+            r = C.T @ (self.X[0, _POS] - g[_GPOINT])
+            aft, fore, half = self.deck_extent
+            over = -aft <= r[0] <= fore and abs(r[1]) <= half
+        if over and self.beyond_deck:
+            self.E[0, _GS] = g
+            self.beyond_deck, self._deck_kept = False, None
+        elif not over and not self.beyond_deck:
+            self._deck_kept = (g.copy(), self.t)
+            self.beyond_deck = True
+            self.E[0, _GS] = gnd.flat(self.beyond_height)
 
     def set_wind_override(self, wind_enu):
         """An external wind (ENU, m/s) that replaces the wind model at the vehicle for the next
@@ -658,7 +729,7 @@ class SimCore:
         self.deck_stale = False
         self._deck_quat = self._pose_quat
         self._deck_last = (stamp, p_ned.copy(), n_ned.copy(), None if vel is None else vel.copy())
-        self.E[0, _GS] = g
+        self._set_deck_row(g)
 
     def _deck_schedule(self):
         """Set the deck rates for the next piece of integration; returns the most steps the
@@ -674,8 +745,7 @@ class SimCore:
             s = 1.0 - (age + 0.5 * DECK_DECAY_CHUNK * self.dt) / DECK_STALE_DECAY
             s = max(0.0, s)
         vel, ndot = self._deck_rates
-        self.E[0, _EVEL] = s * vel
-        self.E[0, _ENDOT] = s * ndot
+        self._set_deck_rates(s * vel, s * ndot)
         if s == 0.0:
             self._deck_rates = None
             self.deck_stale = True
@@ -724,7 +794,12 @@ class SimCore:
             kd = self._deck_schedule()
             if kd is not None:
                 k = min(k, kd)
-            if self.ship is not None or self.wind is not None or self._wind_override is not None:
+            if (
+                self.ship is not None
+                or self.wind is not None
+                or self._wind_override is not None
+                or self.deck_extent is not None
+            ):
                 if self.t >= self._env_next - 1e-9:
                     self._update_env()
                 k = min(k, max(1, int(math.ceil((self._env_next - self.t) / self.dt - 1e-9))))
@@ -753,7 +828,7 @@ class SimCore:
         holds those of the last step's start)."""
         s = self.sensors
         dyn.derivs(self.X[0], self.U, self.E[0], self.P, self._out_now[0], self._xdot)
-        g = self.E[:, _GS]
+        g = self.deck_row()[None]  # (the range sensor sees the ground in E: the sea beyond)
         due = self.t >= s["deck_relative"].next_time - 1e-9  # (the deck attitude only then)
         q = self.deck_quat_ned()[None] if due else None
         s.sample(self.t, self.X, self._out_now, self.E, g[:, _GPOINT], q)
@@ -769,7 +844,7 @@ class SimCore:
         deck normal as it moves on between poses."""
         q = self._deck_quat
         z = quat_to_dcm(q)[:, 2]
-        n = self.E[0, _GS][_GNORMAL]
+        n = self.deck_row()[_GNORMAL]
         axis = np.array(
             [z[1] * n[2] - z[2] * n[1], z[2] * n[0] - z[0] * n[2], z[0] * n[1] - z[1] * n[0]]
         )
@@ -812,7 +887,7 @@ class SimCore:
         )
 
     def deck_pose_enu(self):
-        g = self.E[0, _GS]
+        g = self.deck_row()
         return ned_to_enu(g[_GPOINT]), -ned_to_enu(g[_GNORMAL])
 
 

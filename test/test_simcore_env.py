@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from shroudfan_sim.model import trim as T
-from shroudfan_sim.model.frames import ned_to_enu, quat_to_dcm
+from shroudfan_sim.model.frames import enu_to_ned, ned_to_enu, quat_to_dcm
 from shroudfan_sim.model.ship import Ship
 from shroudfan_sim.model.slots import ENV, OUT, STATE
 from shroudfan_sim.model.wind import Wind
@@ -79,3 +79,57 @@ def test_turbulence_reaches_the_environment_row_every_period(vehicle):
         c.step(4)
         again.append(c.E[0, ENV.slice("wind")].copy())
     assert np.array(again) == pytest.approx(seen[:3])
+
+
+# -- a finite flight deck: the sea beyond its edges
+GS = ENV.slice("ground")
+
+
+def _deck_truth(t):
+    """A flight deck 6 m above the sea moving north at 5 m/s and rising 0.2 m/s, rolled
+    2 deg, its x axis north: (spot ENU, attitude quaternion FLU -> ENU)."""
+    from shroudfan_sim.simcore import deck_quaternion_enu
+
+    return np.array([0.0, 5.0 * t, 6.0 + 0.2 * t]), deck_quaternion_enu(
+        roll=math.radians(2.0), yaw=math.pi / 2
+    )
+
+
+@pytest.mark.parametrize("extent", [(12.0, 0.0, 6.85), None])
+def test_beyond_a_finite_decks_edges_the_ground_is_the_sea(vehicle, extent):
+    """Found flying the deck landing over ROS: sim_node's deck plane (from deck_pose) went on
+    without end, so a vehicle that fell behind the ship came to rest 6 m above the sea on a
+    deck that is not there ("no touchdown"), where the model-only landing (landing.fly_batch:
+    the deck plane over the flight deck, the sea beyond its aft and side edges) says it came
+    down in the sea.  With deck_extent (aft, fore, half width; 0: no edge) the ground beyond
+    the edges is the sea at beyond_height; the deck plane moves on meanwhile and is the
+    ground again over the deck.  Without it (the default) the plane has no edges."""
+    ic = InitialCondition(mode="air", h_over_r=20.0, deck_height=6.0)
+    c = SimCore(vehicle, initial=ic, command_timeout=0.0, deck_extent=extent)
+    R = vehicle.params.R
+    sea = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 1.0] + [0.0] * 6)
+    for where, over in [
+        ((-20.0, 0.0), False),  # 20 m astern of the spot: 8 m beyond the aft edge
+        ((-5.0, 3.0), True),  # over the flight deck
+        ((0.0, 8.0), False),  # off the side (beyond 6.85 m)
+        ((40.0, 0.0), True),  # far forward: no forward edge (the hangar's face is not one)
+        ((-11.0, -6.0), True),  # just inside the aft edge and the side
+    ]:
+        for _ in range(25):  # 0.5 s: poses at 50 Hz, the vehicle held at `where` off the spot
+            # the vehicle 3 m above the deck at (forward, starboard) off the spot (NED)
+            c.X[0, POS] = enu_to_ned(_deck_truth(c.t)[0]) + np.array([where[0], where[1], -3.0])
+            c.step(8)  # (0.02 s)
+            assert c.set_deck(c.t, *_deck_truth(c.t), "odom", now=c.t) == []
+        c.step(6)  # the deck moves on with its rates between poses, over the deck or beyond
+        deck = c.deck_row()
+        truth = enu_to_ned(_deck_truth(c.t)[0])
+        assert np.allclose(deck[:3], truth, atol=1e-9), (where, deck[:3], truth)
+        if extent is not None and not over:
+            assert c.beyond_deck, where
+            assert np.array_equal(c.E[0, GS], sea), where
+            # the rotors see the sea: h over it, not over the deck 3 m below
+            assert c.OUT[0, OUT.I.h_over_r] > (-c.X[0, POS][2] - 1.0) / R, where
+        else:
+            assert not c.beyond_deck, where
+            assert np.allclose(c.E[0, GS][:3], truth, atol=1e-9), where
+            assert c.OUT[0, OUT.I.h_over_r] < 4.0 / R, where

@@ -17,7 +17,7 @@ import numpy as np
 
 from .. import landing
 from ..model import frames
-from ..model.slots import STATE
+from ..model.slots import GROUND, STATE
 
 _POS, _VEL, _QUAT = (STATE.slice(g) for g in ("position", "velocity", "quat"))
 # m: a deck_relative whose spot (own position minus the relative one) is further than this
@@ -53,6 +53,7 @@ def node_parameter_values(sc: Scenario, real_time_factor=1.0) -> dict:
     wind_from = frames.enu_yaw_from_ned_heading(wind.mean.direction_from)
     wind_from = float((wind_from + math.pi) % (2 * math.pi) - math.pi)
     deck_up = float(-st.spot_mean_ned[2])
+    sc_cfg = ship.config
     height = float(-st.position_ned[2]) - deck_up
     case = {
         "landing.sea_state": int(c.sea_state),
@@ -82,6 +83,12 @@ def node_parameter_values(sc: Scenario, real_time_factor=1.0) -> dict:
             "initial.speed": float(np.linalg.norm(st.ship_velocity)),
             "initial.h_over_r": height / st.R,
             "initial.deck_height": deck_up,
+            # the flight deck's edges (landing.fly_batch's: aft edge, sides; no forward edge,
+            # the hangar's face is not one) and the sea beyond them
+            "deck.aft_length": float(ship.spot_lever[0] - sc_cfg["deck.aft_edge"]),
+            "deck.fore_length": 0.0,
+            "deck.half_width": 0.5 * float(sc_cfg["deck.width"]),
+            "deck.beyond_height": float(-landing.SEA[GROUND.I.point_d]),
             "wind.speed": float(wind.mean.speed_ref),
             "wind.direction_from": wind_from,
             "wind.turbulence": "none",

@@ -155,6 +155,21 @@ PARAMETERS = {
         1000.0,
     ),
     "initial.deck_height": Spec(float, "ENU z of the initially flat deck, m", -1e4, 1e4),
+    "deck.aft_length": Spec(
+        float,
+        "m from the deck_pose point aft to the deck's edge (0: no edge, the plane on)",
+        0.0,
+        1e4,
+    ),
+    "deck.fore_length": Spec(
+        float, "m from the deck_pose point forward to the deck's edge (0: no edge)", 0.0, 1e4
+    ),
+    "deck.half_width": Spec(
+        float, "m from the deck_pose point to each side edge of the deck (0: no edges)", 0.0, 1e4
+    ),
+    "deck.beyond_height": Spec(
+        float, "ENU z of the flat surface beyond the deck's edges (the sea), m", -1e4, 1e4
+    ),
     "odom_frame": Spec(str, "frame id of odom's pose (ENU)"),
     "base_frame": Spec(str, "frame id of the body (FLU): odom's child frame, the wrenches"),
     "record_bag": Spec(
@@ -364,6 +379,8 @@ class SimNode:
             failsafe=g["failsafe"],
             odom_frame=g["odom_frame"],
             lockstep=True,
+            deck_extent=(g["deck.aft_length"], g["deck.fore_length"], g["deck.half_width"]),
+            beyond_height=float(g["deck.beyond_height"]),
             wind=wind,
             sensors=self._make_sensors(g),
         )
