@@ -40,14 +40,15 @@ def node_rtf(diag):
     return None
 
 
-def run_fast(seconds, dom):
+def run_fast(seconds, dom, extra=()):
     from diagnostic_msgs.msg import DiagnosticArray
     from nav_msgs.msg import Odometry
 
     proc = start_node(
         "sim_node",
         dom,
-        [("real_time_factor", 0.0), ("command_timeout", 0.0), ("initial.h_over_r", 4.0)],
+        [("real_time_factor", 0.0), ("command_timeout", 0.0), ("initial.h_over_r", 4.0)]
+        + list(extra),
     )
     lis = Listener(dom, "bench_listener")
     got = []
@@ -76,16 +77,27 @@ def run_fast(seconds, dom):
         stop(proc)
 
 
-def run_real_time(seconds, dom):
+# the deck landing's sim_node environment: a 15 m/s wind with Dryden turbulence, the sensors
+# (on by default) and the flight deck's edges with the sea beyond
+WIND_DECK = [
+    ("wind.speed", 15.0),
+    ("wind.turbulence", "dryden"),
+    ("deck.aft_length", 12.0),
+    ("deck.half_width", 6.85),
+]
+
+
+def run_real_time(seconds, dom, extra=()):
     from diagnostic_msgs.msg import DiagnosticArray
     from nav_msgs.msg import Odometry
     from rosgraph_msgs.msg import Clock
-    from sensor_msgs.msg import JointState
+    from sensor_msgs.msg import Imu, JointState
 
     proc = start_node(
         "sim_node",
         dom,
-        [("real_time_factor", 1.0), ("command_timeout", 0.0), ("initial.h_over_r", 4.0)],
+        [("real_time_factor", 1.0), ("command_timeout", 0.0), ("initial.h_over_r", 4.0)]
+        + list(extra),
     )
     lis = Listener(dom, "bench_listener")
     try:
@@ -94,6 +106,7 @@ def run_real_time(seconds, dom):
             ("rotor_inflow", JointState),
             ("/clock", Clock),
             ("/diagnostics", DiagnosticArray),
+            ("imu", Imu),
         ):
             lis.listen(ty, t)
         lis.spin_until(lambda: len(lis.msgs["odom"]) > 5, 60)
@@ -117,22 +130,31 @@ def main(argv=None):
     ap.add_argument("--seconds", type=float, default=10.0)
     a = ap.parse_args(argv)
     dom = 90 + os.getpid() % 9
-    rtf, cpu, rate, nrtf = run_fast(a.seconds, dom)
-    print(
-        "real_time_factor 0 (as fast as possible), 400 Hz RK4, publishing at 100 Hz sim time, "
-        "one subscriber:"
-    )
-    print(
-        f"  sim seconds per wall second seen by the subscriber: {rtf:.1f} "
-        f"(node's own figure {nrtf}); "
-        f"CPU {100 * cpu:.0f} % of one core; odom received {rate:.0f} per wall second"
-    )
-    rtf, cpu, rates, nrtf = run_real_time(a.seconds, dom)
-    print("real_time_factor 1:")
-    print(
-        f"  achieved real-time factor {rtf:.3f} (node {nrtf}); CPU {100 * cpu:.1f} % of one core"
-    )
-    print("  topic rates, Hz: " + ", ".join(f"{k} {v:.1f}" for k, v in rates.items()))
+    for what, extra in (
+        ("sensors on (the default)", ()),
+        ("sensors off", [("sensors.enabled", False)]),
+    ):
+        rtf, cpu, rate, nrtf = run_fast(a.seconds, dom, extra)
+        print(
+            "real_time_factor 0 (as fast as possible), 400 Hz RK4, publishing at 100 Hz sim "
+            f"time, one subscriber, {what}:"
+        )
+        print(
+            f"  sim seconds per wall second seen by the subscriber: {rtf:.1f} "
+            f"(node's own figure {nrtf}); "
+            f"CPU {100 * cpu:.0f} % of one core; odom received {rate:.0f} per wall second"
+        )
+    for what, extra in (
+        ("sensors on (the default)", ()),
+        ("sensors on, 15 m/s wind with Dryden turbulence, a finite deck", WIND_DECK),
+    ):
+        rtf, cpu, rates, nrtf = run_real_time(a.seconds, dom, extra)
+        print(f"real_time_factor 1, {what}:")
+        print(
+            f"  achieved real-time factor {rtf:.3f} (node {nrtf}); "
+            f"CPU {100 * cpu:.1f} % of one core"
+        )
+        print("  topic rates, Hz: " + ", ".join(f"{k} {v:.1f}" for k, v in rates.items()))
 
 
 if __name__ == "__main__":
