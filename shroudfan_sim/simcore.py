@@ -63,10 +63,12 @@ from .model.frames import (
     ned_to_enu,
     quat_enu_flu_to_ned_frd,
     quat_from_euler,
+    quat_from_rotvec,
+    quat_mul,
     quat_ned_frd_to_enu_flu,
     quat_to_dcm,
 )
-from .model.sensors import quat_from_rotvec, quat_mul
+
 from .model.params import CONTROL_NAMES
 from .model.slots import CONTROLS, ENV, EULER_STATE, GROUND, OUT, STATE
 from .model.vehicle import Vehicle, make_env, make_state

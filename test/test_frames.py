@@ -99,3 +99,26 @@ def test_heading_conventions_enu_yaw_and_ned_psi():
         # the body x axis of heading psi (NED) is the ENU direction of yaw
         fwd = fr.euler_to_dcm(0.0, 0.0, psi) @ [1.0, 0.0, 0.0]
         assert fr.ned_to_enu(fwd) == pytest.approx([math.cos(yaw), math.sin(yaw), 0.0], abs=1e-12)
+
+
+def test_vectorised_quaternion_algebra_composes_as_the_rotation_matrices():
+    """frames.quat_mul / quat_conj / quat_from_rotvec / quat_canonical (the sensors' and the
+    deck frame's algebra, moved here from the sensor module): the product's matrix is the
+    product of the matrices, the conjugate undoes a rotation, a rotation vector turns about
+    its axis by its length, and the canonical form is the same rotation with w >= 0."""
+    F = fr
+    rng = np.random.default_rng(5)
+    a = F.quat_canonical(rng.normal(size=(20, 4)))
+    b = F.quat_canonical(rng.normal(size=(20, 4)))
+    ab = F.quat_mul(a, b)
+    for i in range(20):
+        assert np.allclose(
+            F.quat_to_dcm(ab[i]), F.quat_to_dcm(a[i]) @ F.quat_to_dcm(b[i]), atol=1e-12
+        )
+    assert np.allclose(F.quat_mul(F.quat_conj(a), a), [1.0, 0.0, 0.0, 0.0], atol=1e-12)
+    v = np.array([0.0, 0.0, 0.3])  # 0.3 rad about z
+    C = F.quat_to_dcm(F.quat_from_rotvec(v))
+    assert np.allclose(C @ [1.0, 0.0, 0.0], [math.cos(0.3), math.sin(0.3), 0.0], atol=1e-12)
+    assert np.array_equal(F.quat_from_rotvec(np.zeros(3)), [1.0, 0.0, 0.0, 0.0])
+    assert np.all(a[:, 0] >= 0.0)
+    assert np.allclose(F.quat_canonical(-a), a, atol=1e-15)

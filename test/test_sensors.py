@@ -279,7 +279,7 @@ def test_deck_relative_is_the_exact_pose_on_a_rolled_pitched_yawed_deck_after_it
     ((_, pos, quat),) = d.pop(1.0)
     s = math.hypot(CFG["deck_relative.position_error"], CFG["deck_relative.position_noise"])
     assert np.std(pos - p_rel) == pytest.approx(s, rel=0.1)
-    dq = sen.quat_mul(sen.quat_conj(np.tile(q_rel, (500, 1))), quat)
+    dq = frames.quat_mul(frames.quat_conj(np.tile(q_rel, (500, 1))), quat)
     assert np.std(2 * dq[:, 1:]) == pytest.approx(CFG["deck_relative.attitude_noise"], rel=0.1)
 
 

@@ -210,3 +210,36 @@ def euler_to_dcm_batch(phi, theta, psi):
     C[..., 2, 1] = sf * ct
     C[..., 2, 2] = cf * ct
     return C
+
+
+# --- vectorised quaternion algebra ((..., 4) arrays, w first; the sensors, the deck frame) --
+def quat_mul(a, b):
+    """Hamilton product a b of (..., 4) quaternions (the rotation b, then a)."""
+    aw, ax, ay, az = (a[..., i] for i in range(4))
+    bw, bx, by, bz = (b[..., i] for i in range(4))
+    return np.stack(
+        [
+            aw * bw - ax * bx - ay * by - az * bz,
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+        ],
+        -1,
+    )
+
+
+def quat_conj(q):
+    return q * np.array([1.0, -1.0, -1.0, -1.0])
+
+
+def quat_from_rotvec(v):
+    """(..., 4) quaternions of (..., 3) rotation vectors (axis x angle)."""
+    a = np.linalg.norm(v, axis=-1, keepdims=True)
+    s = np.where(a > 1e-12, np.sin(0.5 * a) / np.where(a > 1e-12, a, 1.0), 0.5)
+    return np.concatenate([np.cos(0.5 * a), s * v], axis=-1)
+
+
+def quat_canonical(q):
+    """Unit quaternions with w >= 0."""
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    return np.where(q[..., :1] < 0.0, -q, q)

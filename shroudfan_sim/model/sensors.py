@@ -62,7 +62,7 @@ from .params import (
     read_yaml,
     validate_leaves,
 )
-from .frames import quat_to_dcm_batch
+from .frames import quat_canonical, quat_conj, quat_from_rotvec, quat_mul, quat_to_dcm_batch
 from .slots import ENV, GROUND, OUT, STATE
 
 T_EPS = 1e-9  # s: a time within this of a sample or delivery time has reached it
@@ -159,39 +159,6 @@ def _values(config):
     if config is None or isinstance(config, (str, os.PathLike)):
         return load_config(config)
     return config
-
-
-# --- vectorised rotations (quaternions w first, rotating body vectors into the frame) ------
-def quat_mul(a, b):
-    """Hamilton product a b of (..., 4) quaternions (the rotation b, then a)."""
-    aw, ax, ay, az = (a[..., i] for i in range(4))
-    bw, bx, by, bz = (b[..., i] for i in range(4))
-    return np.stack(
-        [
-            aw * bw - ax * bx - ay * by - az * bz,
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-        ],
-        -1,
-    )
-
-
-def quat_conj(q):
-    return q * np.array([1.0, -1.0, -1.0, -1.0])
-
-
-def quat_from_rotvec(v):
-    """(..., 4) quaternions of (..., 3) rotation vectors (axis x angle)."""
-    a = np.linalg.norm(v, axis=-1, keepdims=True)
-    s = np.where(a > 1e-12, np.sin(0.5 * a) / np.where(a > 1e-12, a, 1.0), 0.5)
-    return np.concatenate([np.cos(0.5 * a), s * v], axis=-1)
-
-
-def _canonical(q):
-    """Unit quaternions with w >= 0."""
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-    return np.where(q[..., :1] < 0.0, -q, q)
 
 
 # --- WGS-84 geodetic <-> ECEF <-> local ENU -------------------------------------------------
@@ -534,14 +501,14 @@ class DeckRelative(Sensor):
         qd = np.asarray(deck_quat_ned, dtype=float).reshape(-1, 4)
         d = X[:, _POS] - np.asarray(deck_point_ned, dtype=float).reshape(-1, 3)
         pos = np.einsum("nji,nj->ni", quat_to_dcm_batch(qd), d)  # C_deck^T (p - spot)
-        return pos, _canonical(quat_mul(quat_conj(qd), X[:, _QUAT]))
+        return pos, quat_canonical(quat_mul(quat_conj(qd), X[:, _QUAT]))
 
     def _measure(self, t, dt, X, deck_point_ned, deck_quat_ned):
         with np.errstate(invalid="ignore"):
             pos, q = self.exact(X, deck_point_ned, deck_quat_ned)
         if self.noisy:
             pos = pos + self.error.step(dt) + self.position_sigma * self.noise.normal(3)
-            q = _canonical(
+            q = quat_canonical(
                 quat_mul(q, quat_from_rotvec(self.attitude_sigma * self.noise.normal(3)))
             )
         return pos, q
