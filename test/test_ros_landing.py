@@ -134,7 +134,8 @@ def test_the_deck_landing_autopilot_holds_the_lockstep_until_its_deck_inputs_are
     autopilot's deck input for 2.8 s of sim time; the vehicle fell 5.5 m onto the (phantom)
     deck plane astern.  Now it sends no command at all until deck_pose, deck_relative and
     wrench/contact have publishers: without ship_node, sim_node stays at t = 0 and the
-    autopilot says what it waits for; with ship_node started, the landing goes on."""
+    autopilot says what it waits for; with a deck_pose publisher whose poses never come, the
+    simulation creeps after TRIM_HOLD; with ship_node started, the landing goes on."""
     from sensor_msgs.msg import JointState
     from std_msgs.msg import String
 
@@ -169,9 +170,22 @@ def test_the_deck_landing_autopilot_holds_the_lockstep_until_its_deck_inputs_are
         lis.spin(5.0)
         assert lis.msgs["odom"] and not lis.msgs["controls"], len(lis.msgs["controls"])
         assert all(stamp(m) == 0.0 for m in lis.msgs["odom"])
+        # a deck_pose publisher that never publishes (a match whose messages do not arrive):
+        # the trim for TRIM_HOLD s of sim time, then only for the states sim_node repeats
+        # (one period per 0.5 s of wall time), not the open-loop trim flown on at full speed
+        from geometry_msgs.msg import PoseStamped
+
+        from shroudfan_sim.nodes.autopilot_node import TRIM_HOLD
+
+        lis.publisher(PoseStamped, "deck_pose")
+        assert lis.spin_until(lambda: lis.msgs["controls"], 60)
+        lis.spin(5.0)
+        crept = stamp(lis.msgs["odom"][-1])
+        assert TRIM_HOLD <= crept < TRIM_HOLD + 0.1, crept
+        assert not lis.msgs["landing/phase"]
         procs.append(node("ship_node", args["ship_node"]))
         assert lis.spin_until(lambda: lis.msgs["landing/phase"], 120)
-        assert lis.spin_until(lambda: stamp(lis.msgs["odom"][-1]) > 1.0, 60)
+        assert lis.spin_until(lambda: stamp(lis.msgs["odom"][-1]) > crept + 1.0, 60)
         assert lis.msgs["landing/phase"][0].data == "approach"
     finally:
         lis.close()
