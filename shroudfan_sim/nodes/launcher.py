@@ -229,6 +229,11 @@ def fly_deck_landing(case, real_time_factor=1.0, record_bag="", duration=None, o
         ]
     )
     duration = float(sc.cfg["scenario.duration"] if duration is None else duration)
+    out(
+        f"shroudfan_sim deck landing: ship_node + sim_node + autopilot_node "
+        f"(ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')}): sea state {case.sea_state}, "
+        f"wind over deck {case.wod_speed:g} m/s from {case.wod_direction:g} deg, seed {case.seed}"
+    )
     wall_limit = 180.0 + 3.0 * duration / (real_time_factor if real_time_factor > 0 else 1.0)
     # the autopilot (whose first command starts the lockstep simulation) only once the
     # referee hears sim_node: a referee discovered late would miss the start of the run
