@@ -224,6 +224,8 @@ class SimCore:
             raise ValueError("'command_timeout' must be >= 0 (0: no timeout)")
         self.deck_jump_limit = _finite("deck_jump_limit", self.deck_jump_limit)
         self.env_period = _finite("env_period", self.env_period)
+        if self.env_period <= 0:
+            raise ValueError(f"'env_period' must be > 0, got {self.env_period!r}")
         self.beyond_height = _finite("beyond_height", self.beyond_height)
         if self.deck_extent is not None:
             ext = [float(a) for a in self.deck_extent]
@@ -235,8 +237,6 @@ class SimCore:
             self.deck_extent = tuple(a if a > 0.0 else math.inf for a in ext)
             if all(math.isinf(a) for a in self.deck_extent):
                 self.deck_extent = None
-        if self.env_period <= 0:
-            raise ValueError(f"'env_period' must be > 0, got {self.env_period!r}")
         self.lockstep_steps = int(self.lockstep_steps)
         if self.lockstep_steps < 1 or int(self.lockstep_credit_cap) < 1:
             raise ValueError("'lockstep_steps' and 'lockstep_credit_cap' must be >= 1")
@@ -355,7 +355,7 @@ class SimCore:
         self._pose_quat = self._deck_quat
         self._pose_age = 0.0  # s: how late the pose being checked arrived
         # beyond the finite deck's edges the environment row holds the surface beyond; the
-        # deck plane is kept here then (its row, and the sim time it is of)
+        # deck is kept here then (an environment row with its plane, and the sim time it is of)
         self.beyond_deck = False
         self._deck_kept = None
         R = self.vehicle.params.R
@@ -461,18 +461,17 @@ class SimCore:
         environment row's ground over the deck, the kept one moved on to now beyond it."""
         if not self.beyond_deck:
             return self.E[0, _GS]
-        g, t = self._deck_kept
+        row, t = self._deck_kept
         if self.t != t:
-            dt = self.t - t
-            g[_GPOINT] += g[_GVEL] * dt  # (the kernel's motion of the plane, dynamics._env_at)
-            n = g[_GNORMAL] + g[_GNDOT] * dt
-            g[_GNORMAL] = n / np.linalg.norm(n)
-            self._deck_kept = (g, self.t)
-        return g
+            row = dyn.env_at(row, self.t - t)
+            self._deck_kept = (row, self.t)
+        return row[_GS]
 
     def _set_deck_row(self, g):
         if self.beyond_deck:
-            self._deck_kept = (np.array(g, dtype=float), self.t)
+            row = self._deck_kept[0]
+            row[_GS] = g
+            self._deck_kept = (row, self.t)
         else:
             self.E[0, _GS] = g
 
@@ -497,7 +496,7 @@ class SimCore:
             self.E[0, _GS] = g
             self.beyond_deck, self._deck_kept = False, None
         elif not over and not self.beyond_deck:
-            self._deck_kept = (g.copy(), self.t)
+            self._deck_kept = (self.E[0].copy(), self.t)
             self.beyond_deck = True
             self.E[0, _GS] = gnd.flat(self.beyond_height)
 

@@ -273,6 +273,14 @@ def _env_at(E, dt, Es):
             Es[EI.ground_normal + i] /= n
 
 
+def env_at(E, dt):
+    """One environment row ``dt`` s later, moved as the integrator moves it within a step
+    (_env_at: the ground point and normal on by their rates, the normal renormalised)."""
+    Es = np.empty(NENV)
+    _env_at(np.asarray(E, dtype=float), float(dt), Es)
+    return Es
+
+
 @njit
 def rk4_step(x, U, E, P, dt, out, work):
     """One classical RK4 step of the quaternion form, in place; ``out`` gets the loads at the
