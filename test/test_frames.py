@@ -106,19 +106,18 @@ def test_vectorised_quaternion_algebra_composes_as_the_rotation_matrices():
     deck frame's algebra, moved here from the sensor module): the product's matrix is the
     product of the matrices, the conjugate undoes a rotation, a rotation vector turns about
     its axis by its length, and the canonical form is the same rotation with w >= 0."""
-    F = fr
     rng = np.random.default_rng(5)
-    a = F.quat_canonical(rng.normal(size=(20, 4)))
-    b = F.quat_canonical(rng.normal(size=(20, 4)))
-    ab = F.quat_mul(a, b)
+    a = fr.quat_canonical(rng.normal(size=(20, 4)))
+    b = fr.quat_canonical(rng.normal(size=(20, 4)))
+    ab = fr.quat_mul(a, b)
     for i in range(20):
         assert np.allclose(
-            F.quat_to_dcm(ab[i]), F.quat_to_dcm(a[i]) @ F.quat_to_dcm(b[i]), atol=1e-12
+            fr.quat_to_dcm(ab[i]), fr.quat_to_dcm(a[i]) @ fr.quat_to_dcm(b[i]), atol=1e-12
         )
-    assert np.allclose(F.quat_mul(F.quat_conj(a), a), [1.0, 0.0, 0.0, 0.0], atol=1e-12)
+    assert np.allclose(fr.quat_mul(fr.quat_conj(a), a), [1.0, 0.0, 0.0, 0.0], atol=1e-12)
     v = np.array([0.0, 0.0, 0.3])  # 0.3 rad about z
-    C = F.quat_to_dcm(F.quat_from_rotvec(v))
+    C = fr.quat_to_dcm(fr.quat_from_rotvec(v))
     assert np.allclose(C @ [1.0, 0.0, 0.0], [math.cos(0.3), math.sin(0.3), 0.0], atol=1e-12)
-    assert np.array_equal(F.quat_from_rotvec(np.zeros(3)), [1.0, 0.0, 0.0, 0.0])
+    assert np.array_equal(fr.quat_from_rotvec(np.zeros(3)), [1.0, 0.0, 0.0, 0.0])
     assert np.all(a[:, 0] >= 0.0)
-    assert np.allclose(F.quat_canonical(-a), a, atol=1e-15)
+    assert np.allclose(fr.quat_canonical(-a), a, atol=1e-15)

@@ -125,10 +125,11 @@ def test_the_deck_landing_nodes_fly_the_approach_together(tmp_path):
     assert np.max(tilt) < 35.0
     assert (out / "landing_ros.png").stat().st_size > 10000
     assert "deck landing: sea state 4" in r.stdout
+    assert "shroudfan_sim deck landing: ship_node + sim_node + autopilot_node" in r.stdout
 
 
 def test_the_deck_landing_autopilot_holds_the_lockstep_until_its_deck_inputs_are_there():
-    """Found by flying `make land` over and over (3 of 6 runs failed on a quiet machine): when
+    """Found by flying `make land` over and over (8 of 38 runs failed on a quiet machine): when
     the autopilot's deck_pose subscription matched ship_node's publisher late, it flew the
     open-loop trim, one command per odom, so the lockstep simulation ran on without the
     autopilot's deck input for 2.8 s of sim time; the vehicle fell 5.5 m onto the (phantom)
@@ -146,13 +147,9 @@ def test_the_deck_landing_autopilot_holds_the_lockstep_until_its_deck_inputs_are
 
     args = dl.node_parameters(dl.scenario(LandingCase(sea_state=3, wod_speed=5), Vehicle()), 0)
     dom = domain_id(705)
-    env = dict(os.environ, ROS_DOMAIN_ID=str(dom), PYTHONPATH=ROOT, PYTHONUNBUFFERED="1")
 
     def node(module, ros_args):
-        cmd = [sys.executable, "-m", f"shroudfan_sim.nodes.{module}", "--ros-args", *ros_args]
-        return subprocess.Popen(
-            cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
-        )
+        return _node_process(f"shroudfan_sim.nodes.{module}", ros_args, dom)
 
     sim = node("sim_node", ["--params-file", config_file("sim.yaml"), *args["sim_node"]])
     ap = node("autopilot_node", args["autopilot_node"])
@@ -229,6 +226,15 @@ def test_the_autopilot_refuses_an_unknown_scenario():
     assert "scenario" in text and "carrier" in text
 
 
+def _node_process(module, ros_args, domain):
+    """A node module run as a process on its own ROS domain, its output captured."""
+    cmd = [sys.executable, "-m", module, "--ros-args", *ros_args]
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), PYTHONPATH=ROOT, PYTHONUNBUFFERED="1")
+    return subprocess.Popen(
+        cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+    )
+
+
 def _entry_points():
     """{executable: module} of setup.py's console scripts (what a ROS install puts in
     lib/shroudfan_sim)."""
@@ -275,13 +281,9 @@ def test_the_launch_files_nodes_with_the_referee_judge_a_landing(tmp_path):
     args = {n["executable"]: _launch_ros_args(n["parameters"]) for n in nodes}
     assert "lockstep:=true" in args["sim_node"] and "landing.seed:=2" in args["landing_referee"]
     assert args["sim_node"][:2] == ["--params-file", config_file("sim.yaml")]
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id(704)), PYTHONPATH=ROOT)
 
     def node(executable, extra=()):
-        cmd = [sys.executable, "-m", modules[executable], "--ros-args", *args[executable]]
-        return subprocess.Popen(
-            [*cmd, *extra], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
-        )
+        return _node_process(modules[executable], [*args[executable], *extra], domain_id(704))
 
     referee = node("landing_referee", ["-p", "duration:=5.0"])
     procs = [node(n) for n in ("ship_node", "sim_node", "autopilot_node")]
