@@ -709,6 +709,64 @@ def test_sigkilled_launcher_takes_its_nodes_along():
             os.kill(k, signal.SIGKILL)
 
 
+# The node side of a launcher's death, many times over.  A node whose launcher is SIGKILLed
+# gets a burst of SIGTERMs (PR_SET_PDEATHSIG fires again each time the dying launcher hands it
+# on to another of its threads).  The stop handler set a threading.Event, whose lock a second
+# SIGTERM found held by the first handler in the same thread: the node hung for good (the
+# test above failed so on a CI run; 5 of 20 nodes hung here with a 64-thread launcher).
+_STOPPABLE_NODE = """
+import sys
+import rclpy
+from shroudfan_sim.nodes.common import spin_until_shutdown
+rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+node = rclpy.create_node("stoppable")
+print("ready", flush=True)
+sys.exit(spin_until_shutdown(node))
+"""
+_LAUNCHER_WITH_THREADS = """
+import os, signal, sys, threading
+from shroudfan_sim.nodes.launcher import _spawn
+hold = threading.Event()
+for _ in range(64):
+    threading.Thread(target=hold.wait, daemon=True).start()
+kids = [_spawn([sys.executable, "-c", sys.argv[1]]) for _ in range(4)]
+print(" ".join(str(k.pid) for k in kids), flush=True)
+sys.stdin.readline()
+os.kill(os.getpid(), signal.SIGKILL)
+"""
+
+
+@pytest.mark.slow
+def test_nodes_end_on_the_burst_of_sigterms_of_a_killed_launcher():
+    env = dict(ENV, ROS_DOMAIN_ID=str(domain_id(397)))
+    hung = 0
+    for _ in range(5):
+        launcher = subprocess.Popen(
+            [sys.executable, "-c", _LAUNCHER_WITH_THREADS, _STOPPABLE_NODE],
+            env=env,
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            text=True,
+        )
+        kids = [int(k) for k in launcher.stdout.readline().split()]
+        try:
+            assert len(kids) == 4
+            for _ in kids:
+                assert launcher.stdout.readline().strip() == "ready"
+            launcher.stdin.write("\n")
+            launcher.stdin.flush()
+            launcher.wait(timeout=10)
+            t0 = time.monotonic()
+            while time.monotonic() - t0 < 10 and any(_alive(k) for k in kids):
+                time.sleep(0.1)
+            hung += sum(_alive(k) for k in kids)
+        finally:
+            for k in kids:
+                if _alive(k):
+                    os.kill(k, signal.SIGKILL)
+    assert hung == 0
+
+
 # --- 6: `make run` shows the whole scenario: the launcher's duration is sim time --------------
 @pytest.mark.slow
 def test_launcher_runs_to_the_end_in_sim_time():

@@ -200,13 +200,53 @@ def spin_until_shutdown(node):
     return 1 if stop.error is not None else 0
 
 
+class StopEvent:
+    """A main loop's stop request, set by a thread (set()) or by SIGINT/SIGTERM
+    (install_stop_handlers); is_set() and wait() as threading.Event's.
+
+    A signal handler must not take a lock: threading.Event.set() does, and a second signal
+    that lands while the first handler holds it runs the handler again in the same thread,
+    which then waits for that lock forever.  A node whose launcher is SIGKILLed gets such a
+    burst: PR_SET_PDEATHSIG fires again each time the dying launcher hands the node on to
+    another of its threads.  So a signal only sets a flag here, and wait() looks at it every
+    ``POLL`` s."""
+
+    POLL = 0.05
+
+    def __init__(self):
+        self._event = threading.Event()
+        self._signalled = False
+        self.error = None
+
+    def set(self):
+        self._event.set()
+
+    def set_from_signal(self, *_):
+        self._signalled = True  # no lock: re-entrant
+
+    def is_set(self):
+        return self._signalled or self._event.is_set()
+
+    def wait(self, timeout=None):
+        """True once set; False when ``timeout`` s pass first."""
+        import time
+
+        end = None if timeout is None else time.monotonic() + timeout
+        while not self.is_set():
+            left = self.POLL if end is None else min(self.POLL, end - time.monotonic())
+            if left <= 0:
+                return False
+            self._event.wait(left)
+        return True
+
+
 def install_stop_handlers(stop):
-    """SIGTERM and SIGINT set ``stop`` (a threading.Event) instead of raising."""
+    """SIGTERM and SIGINT set ``stop`` (a StopEvent) instead of raising."""
     import signal
 
     if threading.current_thread() is threading.main_thread():
         for sig in (signal.SIGTERM, signal.SIGINT):
-            signal.signal(sig, lambda *_: stop.set())
+            signal.signal(sig, stop.set_from_signal)
 
 
 def spin_in_background(node):
@@ -220,8 +260,7 @@ def spin_in_background(node):
     import rclpy
     from rclpy.executors import ExternalShutdownException
 
-    stop = threading.Event()
-    stop.error = None
+    stop = StopEvent()
     ex = SingleThreadedExecutor(context=node.context)
     ex.add_node(node)
 

@@ -51,11 +51,9 @@ def _spawn(cmd):
 def _start(cmds):
     """The nodes as children (_spawn), and the stop event set by the launcher's
     SIGINT/SIGTERM."""
-    import threading
+    from .common import StopEvent, install_stop_handlers
 
-    from .common import install_stop_handlers
-
-    stop = threading.Event()
+    stop = StopEvent()
     install_stop_handlers(stop)
     return [_spawn(c) for c in cmds], stop
 

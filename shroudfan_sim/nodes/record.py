@@ -4,7 +4,6 @@ recorder loses at most that (see shroudfan_sim.recorder).  SIGINT/SIGTERM end it
 
 from __future__ import annotations
 
-import threading
 import time
 
 TOPICS = {
@@ -42,10 +41,10 @@ def record(path, duration, storage="sqlite3", namespace="", node=None, should_st
     import rclpy
 
     from ..recorder import BagRecorder
-    from .common import install_stop_handlers
+    from .common import StopEvent, install_stop_handlers
 
     bag = BagRecorder(path, storage=storage)  # before anything starts: a bad path fails here
-    stop = threading.Event()
+    stop = StopEvent()
     install_stop_handlers(stop)
     own = node is None
     if own:
