@@ -16,16 +16,58 @@ def domain_id(salt):
     return 20 + (os.getpid() * 7 + salt) % 80
 
 
-def start_node(module, domain, params=(), extra_env=None):
+def node_env(domain, extra_env=None):
+    """The environment of a process the tests start: its ROS domain (if given), this source
+    tree, unbuffered output."""
+    env = dict(os.environ, PYTHONPATH=ROOT, PYTHONUNBUFFERED="1")
+    if domain is not None:
+        env["ROS_DOMAIN_ID"] = str(domain)
+    env.update(extra_env or {})
+    return env
+
+
+def node_cmd(module, params=(), ros_args=()):
+    """``python -m shroudfan_sim.nodes.MODULE --ros-args -p k:=v ... ROS_ARGS``."""
     cmd = [sys.executable, "-m", f"shroudfan_sim.nodes.{module}"]
-    if params:
+    if params or ros_args:
         cmd.append("--ros-args")
         for k, v in params:
             cmd += ["-p", f"{k}:={v}"]
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), PYTHONPATH=ROOT, PYTHONUNBUFFERED="1")
-    env.update(extra_env or {})
+        cmd += [str(a) for a in ros_args]
+    return cmd
+
+
+def start_node(module, domain, params=(), extra_env=None, ros_args=()):
+    """A node as a process on ``domain`` (stdout and stderr together)."""
     return subprocess.Popen(
-        cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+        node_cmd(module, params, ros_args),
+        env=node_env(domain, extra_env),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+
+
+def cli_cmd(*args):
+    """``python -m shroudfan_sim.cli ARGS`` (the shroudfan-sim command of this tree)."""
+    return [sys.executable, "-m", "shroudfan_sim.cli", *(str(a) for a in args)]
+
+
+def start_cli(domain, *args):
+    """``shroudfan-sim ARGS`` as a process on ``domain`` (stdout and stderr together)."""
+    return subprocess.Popen(
+        cli_cmd(*args),
+        env=node_env(domain),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+
+
+def run(cmd, domain=None, timeout=120):
+    """Run ``cmd`` to its end (on ``domain``); its CompletedProcess (text output captured)."""
+    return subprocess.run(
+        cmd, env=node_env(domain), capture_output=True, text=True, timeout=timeout
     )
 
 

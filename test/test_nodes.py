@@ -6,7 +6,17 @@ import os
 import numpy as np
 import pytest
 
-from rosutil import Listener, diag_values, domain_id, node_and_listener, start_node, stamp, stop
+from rosutil import (
+    Listener,
+    cli_cmd,
+    diag_values,
+    domain_id,
+    node_and_listener,
+    run,
+    start_node,
+    stamp,
+    stop,
+)
 
 pytest.importorskip("rclpy")
 pytestmark = pytest.mark.ros
@@ -446,8 +456,6 @@ def test_heaving_deck_gives_sink_rate_terms(sim):
 
 
 def test_record_command_writes_a_bag(tmp_path):
-    import subprocess
-    import sys
     from rosbags.highlevel import AnyReader
 
     dom = domain_id(996)
@@ -458,29 +466,7 @@ def test_record_command_writes_a_bag(tmp_path):
     )
     bag = tmp_path / "rec"
     try:
-        env = dict(
-            os.environ,
-            ROS_DOMAIN_ID=str(dom),
-            PYTHONPATH=os.path.join(os.path.dirname(__file__), ".."),
-        )
-        r = subprocess.run(
-            [
-                sys.executable,
-                "-m",
-                "shroudfan_sim.cli",
-                "record",
-                "--out",
-                str(bag),
-                "--duration",
-                "6",
-                "--storage",
-                "mcap",
-            ],
-            env=env,
-            capture_output=True,
-            text=True,
-            timeout=120,
-        )
+        r = run(cli_cmd("record", "--out", bag, "--duration", 6, "--storage", "mcap"), dom)
         assert r.returncode == 0, r.stderr
     finally:
         stop(proc)
@@ -503,29 +489,8 @@ def test_params_file(tmp_path):
             "real_time_factor: 1.0", "real_time_factor: 2.0"
         )
     )
-    import subprocess
-    import sys
-
     dom = domain_id(997)
-    env = dict(
-        os.environ,
-        ROS_DOMAIN_ID=str(dom),
-        PYTHONPATH=os.path.join(os.path.dirname(__file__), ".."),
-    )
-    proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "shroudfan_sim.nodes.sim_node",
-            "--ros-args",
-            "--params-file",
-            str(f),
-        ],
-        env=env,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
+    proc = start_node("sim_node", dom, ros_args=["--params-file", f])
     lis = Listener(dom)
     try:
         lis.listen(Odometry, "odom")

@@ -2,12 +2,10 @@
 used to be swallowed by the spinning thread); a clean shutdown stays silent (exit code 0).
 Real rclpy nodes in this process, on a private domain."""
 
-import os
-import subprocess
 import sys
 import textwrap
 
-from rosutil import ROOT, domain_id
+from rosutil import domain_id, run
 
 SCRIPT = textwrap.dedent(
     """
@@ -33,10 +31,7 @@ SCRIPT = textwrap.dedent(
 
 
 def _run(mode, salt):
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id(salt)), PYTHONPATH=ROOT)
-    return subprocess.run(
-        [sys.executable, "-c", SCRIPT, mode], env=env, capture_output=True, text=True, timeout=60
-    )
+    return run([sys.executable, "-c", SCRIPT, mode], domain_id(salt), 60)
 
 
 def test_a_raising_callback_is_logged_and_exits_non_zero():

@@ -14,7 +14,19 @@ import time
 import numpy as np
 import pytest
 
-from rosutil import ROOT, Listener, domain_id, start_node, stamp, stop
+from rosutil import (
+    ROOT,
+    Listener,
+    cli_cmd,
+    domain_id,
+    node_cmd,
+    node_env,
+    run,
+    start_cli,
+    start_node,
+    stamp,
+    stop,
+)
 
 pytest.importorskip("rclpy")
 pytestmark = pytest.mark.ros
@@ -25,7 +37,6 @@ from std_srvs.srv import SetBool, Trigger  # noqa: E402
 
 from shroudfan_sim.nodes.sim_node import PARAMETERS  # noqa: E402
 
-ENV = dict(os.environ, PYTHONPATH=ROOT, PYTHONUNBUFFERED="1")
 SIM_TOPICS = {"odom", "wrench", "wrench/hull", "wrench/rotors", "wrench/contact", "rotor_inflow"}
 
 
@@ -42,19 +53,8 @@ def read_bag(path):
     return got, open(os.path.join(path, "metadata.yaml")).read()
 
 
-def run_sim(dom, params, seconds=None, until=None, ns=None):
-    args = [sys.executable, "-m", "shroudfan_sim.nodes.sim_node", "--ros-args"]
-    for k, v in params:
-        args += ["-p", f"{k}:={v}"]
-    if ns:
-        args += ["-r", f"__ns:={ns}"]
-    return subprocess.Popen(
-        args,
-        env=dict(ENV, ROS_DOMAIN_ID=str(dom)),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
+def run_sim(dom, params, ns=None):
+    return start_node("sim_node", dom, params, ros_args=["-r", f"__ns:={ns}"] if ns else ())
 
 
 def wait_for_odom(dom, topic="odom", n=20, timeout=60):
@@ -109,24 +109,7 @@ def test_record_command_every_message_decodes(tmp_path):
     bag = tmp_path / "rec"
     try:
         assert wait_for_odom(dom, "/uav1/odom", n=5)
-        r = subprocess.run(
-            [
-                sys.executable,
-                "-m",
-                "shroudfan_sim.cli",
-                "record",
-                "--out",
-                str(bag),
-                "--duration",
-                "4",
-                "--namespace",
-                "uav1",
-            ],
-            env=dict(ENV, ROS_DOMAIN_ID=str(dom)),
-            capture_output=True,
-            text=True,
-            timeout=120,
-        )
+        r = run(cli_cmd("record", "--out", bag, "--duration", 4, "--namespace", "uav1"), dom)
         assert r.returncode == 0, r.stderr
     finally:
         stop(proc)
@@ -159,24 +142,7 @@ def test_sigkilled_recordings_are_readable(tmp_path, storage):
     recp = None
     try:
         assert wait_for_odom(dom, n=5)
-        recp = subprocess.Popen(
-            [
-                sys.executable,
-                "-m",
-                "shroudfan_sim.cli",
-                "record",
-                "--out",
-                str(rec),
-                "--duration",
-                "60",
-                "--storage",
-                storage,
-            ],
-            env=dict(ENV, ROS_DOMAIN_ID=str(dom)),
-            stdout=subprocess.PIPE,
-            stderr=subprocess.STDOUT,
-            text=True,
-        )
+        recp = start_cli(dom, "record", "--out", rec, "--duration", 60, "--storage", storage)
         t0 = time.monotonic()
         while time.monotonic() - t0 < 60 and "message_count: 0" in _meta(rec):
             time.sleep(0.1)  # the recorder hears its first messages
@@ -208,22 +174,7 @@ def test_recorder_sigterm_and_sigint_exit_cleanly(tmp_path):
     dom = domain_id(330)
     for k, sig in enumerate((signal.SIGTERM, signal.SIGINT)):
         out = tmp_path / f"b{k}"
-        p = subprocess.Popen(
-            [
-                sys.executable,
-                "-m",
-                "shroudfan_sim.cli",
-                "record",
-                "--out",
-                str(out),
-                "--duration",
-                "60",
-            ],
-            env=dict(ENV, ROS_DOMAIN_ID=str(dom)),
-            stdout=subprocess.PIPE,
-            stderr=subprocess.STDOUT,
-            text=True,
-        )
+        p = start_cli(dom, "record", "--out", out, "--duration", 60)
         time.sleep(3.0)
         p.send_signal(sig)
         text = p.communicate(timeout=20)[0]
@@ -244,13 +195,7 @@ def test_recover_tool_on_a_torn_mcap(tmp_path):
     f = bag / "torn.mcap"
     with open(f, "ab") as fh:
         fh.write(b"\x06" + (10**6).to_bytes(8, "little") + b"partial")  # a chunk torn by a kill
-    r = subprocess.run(
-        [sys.executable, "-m", "shroudfan_sim.recorder", "recover", str(bag)],
-        env=ENV,
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
+    r = run([sys.executable, "-m", "shroudfan_sim.recorder", "recover", str(bag)], timeout=60)
     assert r.returncode == 0, r.stderr
     got, _ = read_bag(bag)
     assert len(got["/odom"]) == 200
@@ -492,22 +437,7 @@ def test_params_file_applies_under_a_namespace(tmp_path):
         )
     )
     dom = domain_id(360)
-    proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "shroudfan_sim.nodes.sim_node",
-            "--ros-args",
-            "--params-file",
-            str(f),
-            "-r",
-            "__ns:=/uav1",
-        ],
-        env=dict(ENV, ROS_DOMAIN_ID=str(dom)),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
+    proc = start_node("sim_node", dom, ros_args=["--params-file", f, "-r", "__ns:=/uav1"])
     lis = Listener(dom)
     try:
         lis.listen(Odometry, "/uav1/odom")
@@ -569,13 +499,7 @@ def test_divergence_keeps_the_clock_running(tmp_path):
 
 # --- 8: start-up errors: exit 2, one line naming the key or file, no traceback ----------------
 def _start(args, dom, timeout=60):
-    p = subprocess.run(
-        [sys.executable, "-m", "shroudfan_sim.nodes.sim_node", "--ros-args", *args],
-        env=dict(ENV, ROS_DOMAIN_ID=str(dom)),
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-    )
+    p = run(node_cmd("sim_node", ros_args=args), dom, timeout)
     return p.returncode, p.stdout + p.stderr
 
 
@@ -616,20 +540,7 @@ def test_integer_parameters_file_starts(tmp_path):
         "    initial:\n      h_over_r: 4\n"
     )
     dom = domain_id(390)
-    proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "shroudfan_sim.nodes.sim_node",
-            "--ros-args",
-            "--params-file",
-            str(f),
-        ],
-        env=dict(ENV, ROS_DOMAIN_ID=str(dom)),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
+    proc = start_node("sim_node", dom, ros_args=["--params-file", f])
     try:
         assert wait_for_odom(dom, n=5)
     finally:
@@ -683,13 +594,7 @@ def _alive(pid):
 @pytest.mark.slow
 def test_sigkilled_launcher_takes_its_nodes_along():
     dom = domain_id(398)
-    p = subprocess.Popen(
-        [sys.executable, "-m", "shroudfan_sim.cli", "ros", "--no-autopilot", "--duration", "600"],
-        env=dict(ENV, ROS_DOMAIN_ID=str(dom)),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
+    p = start_cli(dom, "ros", "--no-autopilot", "--duration", 600)
     try:
         t0 = time.monotonic()
         kids = []
@@ -738,7 +643,7 @@ os.kill(os.getpid(), signal.SIGKILL)
 
 @pytest.mark.slow
 def test_nodes_end_on_the_burst_of_sigterms_of_a_killed_launcher():
-    env = dict(ENV, ROS_DOMAIN_ID=str(domain_id(397)))
+    env = node_env(domain_id(397))
     hung = 0
     for _ in range(5):
         launcher = subprocess.Popen(
@@ -771,23 +676,7 @@ def test_nodes_end_on_the_burst_of_sigterms_of_a_killed_launcher():
 @pytest.mark.slow
 def test_launcher_runs_to_the_end_in_sim_time():
     dom = domain_id(399)
-    r = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "shroudfan_sim.cli",
-            "ros",
-            "--no-autopilot",
-            "--duration",
-            "4",
-            "--real-time-factor",
-            "2",
-        ],
-        env=dict(ENV, ROS_DOMAIN_ID=str(dom)),
-        capture_output=True,
-        text=True,
-        timeout=240,
-    )
+    r = run(cli_cmd("ros", "--no-autopilot", "--duration", 4, "--real-time-factor", 2), dom, 240)
     assert r.returncode == 0, r.stdout + r.stderr
     lines = [ln for ln in r.stdout.splitlines() if ln.startswith("t ")]
     assert lines and float(lines[-1].split()[1]) >= 3.0, r.stdout

@@ -12,7 +12,7 @@ import sys
 import numpy as np
 import pytest
 
-from rosutil import ROOT, Listener, domain_id, stamp, start_node, stop
+from rosutil import ROOT, Listener, cli_cmd, domain_id, node_env, run, stamp, start_node, stop
 
 pytest.importorskip("rclpy")
 pytestmark = pytest.mark.ros
@@ -96,12 +96,11 @@ def test_the_deck_landing_nodes_fly_the_approach_together(tmp_path):
     station 3 m above the moving spot, under control; the report says no touchdown yet
     (exit code 1) and the histories are written."""
     out = tmp_path / "land"
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id(702)), PYTHONPATH=ROOT)
-    cmd = [sys.executable, "-m", "shroudfan_sim.cli", "ros", "--scenario", "deck-landing"]
-    cmd += ["--sea-state", "4", "--wind-over-deck", "10,20", "--real-time-factor", "0"]
+    cmd = cli_cmd("ros", "--scenario", "deck-landing", "--sea-state", 4)
+    cmd += ["--wind-over-deck", "10,20", "--real-time-factor", "0"]
     bag = tmp_path / "bag"
     cmd += ["--duration", "14", "--out", str(out), "--record-bag", str(bag)]
-    r = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=400)
+    r = run(cmd, domain_id(702), 400)
     assert r.returncode == 1, r.stdout + r.stderr
     _every_topic_of_the_landing_bag_decodes(bag)
     rep = json.loads((out / "landing_report.json").read_text())
@@ -229,9 +228,8 @@ def test_the_autopilot_refuses_an_unknown_scenario():
 def _node_process(module, ros_args, domain):
     """A node module run as a process on its own ROS domain, its output captured."""
     cmd = [sys.executable, "-m", module, "--ros-args", *ros_args]
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), PYTHONPATH=ROOT, PYTHONUNBUFFERED="1")
     return subprocess.Popen(
-        cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+        cmd, env=node_env(domain), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
     )
 
 
