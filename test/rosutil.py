@@ -71,6 +71,15 @@ def run(cmd, domain=None, timeout=120):
     )
 
 
+def alive(pid):
+    """Whether process ``pid`` runs (a zombie does not)."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split(")")[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
 def stop(proc, timeout=10):
     if proc.poll() is None:
         proc.terminate()

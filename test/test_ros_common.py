@@ -1,11 +1,14 @@
 """nodes/common.py: a failing callback is reported and stops the node with exit code 1 (it
-used to be swallowed by the spinning thread); a clean shutdown stays silent (exit code 0).
-Real rclpy nodes in this process, on a private domain."""
+used to be swallowed by the spinning thread); a clean shutdown stays silent (exit code 0); a
+launcher's child whose launcher died before its parent-death signal was set still ends.
+Real rclpy nodes and processes, on a private domain."""
 
+import os
 import sys
 import textwrap
+import time
 
-from rosutil import domain_id, run
+from rosutil import alive, domain_id, run
 
 SCRIPT = textwrap.dedent(
     """
@@ -46,3 +49,41 @@ def test_a_clean_shutdown_exits_zero_quietly():
     r = _run("stop", 72)
     assert r.returncode == 0, r.stdout + r.stderr
     assert "Traceback" not in r.stdout + r.stderr and "callback raised" not in r.stdout + r.stderr
+
+
+# A launcher forks the child; the child sets PR_SET_PDEATHSIG in its preexec_fn.  A launcher
+# that dies in between (a SIGKILL right after it started its nodes) left the child running for
+# good: the signal covers only a death after the prctl.
+ORPHAN = textwrap.dedent(
+    """
+    import os, sys, time
+    from shroudfan_sim.nodes.common import parent_death_preexec
+
+    preexec = parent_death_preexec()  # made in the launcher, as _spawn makes it
+    launcher = os.getpid()
+    child = os.fork()
+    if child == 0:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, 1)
+        os.dup2(devnull, 2)
+        while os.getppid() == launcher:  # the launcher dies before the preexec_fn runs
+            time.sleep(0.01)
+        preexec()
+        os.execv(sys.executable, [sys.executable, "-c", "import time; time.sleep(60)"])
+    print(child, flush=True)
+    """
+)
+
+
+def test_a_child_whose_launcher_died_before_its_death_signal_was_set_ends():
+    r = run([sys.executable, "-c", ORPHAN], timeout=30)
+    assert r.returncode == 0, r.stderr
+    child = int(r.stdout)
+    try:
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < 10 and alive(child):
+            time.sleep(0.05)
+        assert not alive(child)
+    finally:
+        if alive(child):
+            os.kill(child, 9)

@@ -17,6 +17,7 @@ import pytest
 from rosutil import (
     ROOT,
     Listener,
+    alive,
     cli_cmd,
     domain_id,
     node_cmd,
@@ -583,14 +584,6 @@ def _children(pid):
     return [int(x) for x in out.split()]
 
 
-def _alive(pid):
-    try:
-        with open(f"/proc/{pid}/stat") as f:
-            return f.read().split(")")[1].split()[0] != "Z"
-    except OSError:
-        return False
-
-
 @pytest.mark.slow
 def test_sigkilled_launcher_takes_its_nodes_along():
     dom = domain_id(398)
@@ -606,9 +599,9 @@ def test_sigkilled_launcher_takes_its_nodes_along():
         p.kill()
         p.wait()
         t0 = time.monotonic()
-        while time.monotonic() - t0 < 20 and any(_alive(k) for k in kids):
+        while time.monotonic() - t0 < 20 and any(alive(k) for k in kids):
             time.sleep(0.2)
-        assert not any(_alive(k) for k in kids)
+        assert not any(alive(k) for k in kids)
     finally:
         for k in _children(p.pid):
             os.kill(k, signal.SIGKILL)
@@ -662,12 +655,12 @@ def test_nodes_end_on_the_burst_of_sigterms_of_a_killed_launcher():
             launcher.stdin.flush()
             launcher.wait(timeout=10)
             t0 = time.monotonic()
-            while time.monotonic() - t0 < 10 and any(_alive(k) for k in kids):
+            while time.monotonic() - t0 < 10 and any(alive(k) for k in kids):
                 time.sleep(0.1)
-            hung += sum(_alive(k) for k in kids)
+            hung += sum(alive(k) for k in kids)
         finally:
             for k in kids:
-                if _alive(k):
+                if alive(k):
                     os.kill(k, signal.SIGKILL)
     assert hung == 0
 

@@ -288,8 +288,10 @@ def spin_in_background(node):
     return ex, th, stop
 
 
-def set_parent_death_signal():
-    """preexec_fn of a child process: SIGTERM when the parent dies, whatever kills it (Linux)."""
+def set_parent_death_signal(parent=None):
+    """preexec_fn of a child process: SIGTERM when the parent dies, whatever kills it (Linux).
+    ``parent``: the pid of the process that forked it; a parent that died before the prctl
+    (it takes effect only from then on) gets the child SIGTERM at once."""
     import ctypes
     import signal
 
@@ -299,3 +301,11 @@ def set_parent_death_signal():
     except OSError:
         pass
     os.setpgrp()  # its own process group: no terminal SIGINT
+    if parent is not None and os.getppid() != parent:
+        os.kill(os.getpid(), signal.SIGTERM)
+
+
+def parent_death_preexec():
+    """The preexec_fn of a child of this process: set_parent_death_signal with this pid."""
+    parent = os.getpid()
+    return lambda: set_parent_death_signal(parent)

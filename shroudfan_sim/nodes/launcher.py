@@ -43,9 +43,9 @@ def _sim_args(extra, record_bag=""):
 
 def _spawn(cmd):
     """A node as a child that gets SIGTERM when the launcher dies."""
-    from .common import set_parent_death_signal
+    from .common import parent_death_preexec
 
-    return subprocess.Popen(cmd, preexec_fn=set_parent_death_signal)
+    return subprocess.Popen(cmd, preexec_fn=parent_death_preexec())
 
 
 def _start(cmds):
