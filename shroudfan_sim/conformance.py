@@ -1664,6 +1664,13 @@ def plots(ctx, out_dir):
 
     plt = _plt()
     files = []
+
+    def save(fig, name):
+        fig.tight_layout()
+        files.append(os.path.join(out_dir, name))
+        fig.savefig(files[-1], dpi=90)
+        plt.close(fig)
+
     hs, c, rows = _fine(ctx)
     fig, ax = plt.subplots(1, 2, figsize=(11, 4))
     for name, r in rows.items():
@@ -1678,11 +1685,7 @@ def plots(ctx, out_dir):
     ax[0].set(xlabel="h/R", ylabel="thrust, N", title=f"rotor thrust at collective {c:.3f} rad")
     ax[1].set(xlabel="h/R", ylabel="dT/d(h/R), N", title="its height derivative")
     ax[0].legend(fontsize=7)
-    fig.tight_layout()
-    p = os.path.join(out_dir, "conformance_thrust_vs_height.png")
-    fig.savefig(p, dpi=90)
-    plt.close(fig)
-    files.append(p)
+    save(fig, "conformance_thrust_vs_height.png")
     # T/T_inf at equal power
     fig, ax = plt.subplots(figsize=(6, 4))
     hr = np.linspace(0.4, 3.0, 27)
@@ -1692,11 +1695,7 @@ def plots(ctx, out_dir):
     ax.plot(hr, ref.hayden(hr), "k--", label="Hayden")
     ax.set(xlabel="h/R", ylabel="T / T_inf at equal power", ylim=(0.95, 2.2))
     ax.legend()
-    fig.tight_layout()
-    p = os.path.join(out_dir, "conformance_thrust_ratio.png")
-    fig.savefig(p, dpi=90)
-    plt.close(fig)
-    files.append(p)
+    save(fig, "conformance_thrust_ratio.png")
     # pitch-moment slope vs h/R
     fig, ax = plt.subplots(1, 2, figsize=(11, 4))
     hh = np.arange(0.3, 2.01, 0.05)
@@ -1707,11 +1706,7 @@ def plots(ctx, out_dir):
     ax[0].set(xlabel="h/R", ylabel="dX_T/dtheta, N/rad", title="Fig. 10b slope, V = 0")
     ax[1].set(xlabel="h/R", ylabel="dM_T/dtheta, N m/rad", title="Fig. 10c slope, V = 0")
     ax[0].legend()
-    fig.tight_layout()
-    p = os.path.join(out_dir, "conformance_fig10_slopes.png")
-    fig.savefig(p, dpi=90)
-    plt.close(fig)
-    files.append(p)
+    save(fig, "conformance_fig10_slopes.png")
     # R-50 torque (Fig. 10d)
     fig, ax = plt.subplots(figsize=(6, 4))
     hr = np.array([0.5, 0.6, 0.75, 1.0, 1.25, 1.5, 2.0, 3.0])
@@ -1719,9 +1714,5 @@ def plots(ctx, out_dir):
         ax.plot(hr, [_r50_hover(ctx, h, math.radians(t))[1] for h in hr], label=f"theta {t:g} deg")
     ax.set(xlabel="h/R", ylabel="C_Q", title="Yamaha R-50 rotor at its hover thrust (Fig. 10d)")
     ax.legend()
-    fig.tight_layout()
-    p = os.path.join(out_dir, "conformance_r50_torque.png")
-    fig.savefig(p, dpi=90)
-    plt.close(fig)
-    files.append(p)
+    save(fig, "conformance_r50_torque.png")
     return files

@@ -12,6 +12,8 @@ marked slow (`make test`, not `make test-fast`); the smoothness, stall and hover
 checks also have fast unit tests in test_rotors.py and test_hull.py.
 """
 
+import os
+
 import pytest
 
 from shroudfan_sim import conformance as conf
@@ -49,9 +51,13 @@ DEPARTS = {
 
 
 @pytest.fixture(scope="module")
-def report():
-    entries, _ = conf.run()
-    return {e.id: e for e in entries}
+def evaluated():
+    return conf.run()
+
+
+@pytest.fixture(scope="module")
+def report(evaluated):
+    return {e.id: e for e in evaluated[0]}
 
 
 def test_every_statement_classified():
@@ -116,3 +122,17 @@ def test_an_envelope_cut_short_is_not_read_as_a_shape(params):
     assert "no level trim beyond 21 m/s" in got["fig13a_trims_to_35"].reason
     assert "no level trim beyond 21 m/s" in got["fig11b_moment_rising"].reason
     assert got["fig13a_ps_minimum"].value["last_speed_mps"] <= 21.0
+
+
+def test_plots_are_written(evaluated, tmp_path):
+    names = [
+        "conformance_thrust_vs_height.png",
+        "conformance_thrust_ratio.png",
+        "conformance_fig10_slopes.png",
+        "conformance_r50_torque.png",
+    ]
+    files = conf.plots(evaluated[1], str(tmp_path))
+    assert [os.path.basename(f) for f in files] == names
+    for f in files:
+        with open(f, "rb") as fh:
+            assert fh.read(8) == b"\x89PNG\r\n\x1a\n"
