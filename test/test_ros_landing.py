@@ -8,6 +8,7 @@ import math
 import os
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -113,8 +114,8 @@ def test_the_deck_landing_nodes_fly_the_approach_together(tmp_path):
     tilt = np.array([float(x["tilt_deg"]) for x in rows])
     phase = np.array([int(float(x["phase"])) for x in rows])
     assert t[-1] > 13.0 and len(t) > 1000
-    # the referee heard the first state (the launcher starts the autopilot, whose first
-    # command starts the lockstep run, only once the referee hears sim_node)
+    # the referee heard the first state (the autopilot's first command, which starts the
+    # lockstep run, waits for the referee, which waits to hear sim_node)
     assert t[0] == 0.0
     assert x[0] == pytest.approx(-20.0, abs=0.5) and h[0] == pytest.approx(6.0, abs=0.6)
     station = phase == 1  # station keeping over the spot, after a 10.4 s approach
@@ -189,6 +190,41 @@ def test_the_deck_landing_autopilot_holds_the_lockstep_until_its_deck_inputs_are
     assert "waiting for publishers of deck_pose before the first command" in texts[1], texts[1]
 
 
+def test_input_wait_names_the_publishers_and_the_referee_it_waits_for():
+    """What the deck-landing autopilot waits for before its first command, on real rclpy
+    entities: its inputs' publishers and, with landing.wait_for_referee, a subscriber of its
+    landing/phase publisher (the referee subscribes once it hears the simulator)."""
+    from geometry_msgs.msg import PoseStamped
+    from std_msgs.msg import String
+
+    from shroudfan_sim.nodes import deck_landing as dl
+
+    dom = domain_id(706)
+    lis, ref = Listener(dom), Listener(dom, "referee")
+    told = []
+
+    class Log:
+        def warning(self, text):
+            told.append(text)
+
+    try:
+        inputs = {"deck_pose": lis.node.create_subscription(PoseStamped, "deck_pose", print, 10)}
+        listened = {"landing/phase": lis.publisher(String, "landing/phase")}
+        wait = dl.InputWait(Log(), after=0.0)
+        assert wait.missing(inputs, listened) == ["deck_pose", "landing/phase"]
+        assert told == [
+            "waiting for publishers of deck_pose and a subscriber of landing/phase (the "
+            "landing referee) before the first command (a lockstep simulation holds meanwhile)"
+        ]
+        assert wait.missing(inputs) == ["deck_pose"]  # without a referee to wait for
+        ref.publisher(PoseStamped, "deck_pose")
+        ref.listen(String, "landing/phase")
+        assert lis.spin_until(lambda: not wait.missing(inputs, listened), 30)
+    finally:
+        ref.close()
+        lis.close()
+
+
 def _every_topic_of_the_landing_bag_decodes(bag):
     """sim_node's bag of the deck landing, read back by rosbags (an independent reader):
     every message of every topic deserialises, the sim topics and the four sensors are there,
@@ -256,7 +292,9 @@ def test_the_launch_files_nodes_with_the_referee_judge_a_landing(tmp_path):
     """What launch/deck_landing.launch.py starts (deck_landing.launch_nodes: ship_node,
     sim_node, autopilot_node and landing_referee with their parameters), as processes of
     the installed executables' modules: the referee judges the run from the topics, prints
-    the report and exits (1: no touchdown in its 5 s)."""
+    the report and exits (1: no touchdown in its 5 s).  ros2 launch starts them at once, in
+    no set order; here the referee comes last, seconds after the others, and still hears the
+    run from its first state (the autopilot waits for it: landing.wait_for_referee)."""
     import py_compile
 
     from shroudfan_sim.landing import LandingCase
@@ -278,13 +316,15 @@ def test_the_launch_files_nodes_with_the_referee_judge_a_landing(tmp_path):
     modules = _entry_points()
     args = {n["executable"]: _launch_ros_args(n["parameters"]) for n in nodes}
     assert "lockstep:=true" in args["sim_node"] and "landing.seed:=2" in args["landing_referee"]
+    assert "landing.wait_for_referee:=true" in args["autopilot_node"]
     assert args["sim_node"][:2] == ["--params-file", config_file("sim.yaml")]
 
     def node(executable, extra=()):
         return _node_process(modules[executable], [*args[executable], *extra], domain_id(704))
 
-    referee = node("landing_referee", ["-p", "duration:=5.0"])
     procs = [node(n) for n in ("ship_node", "sim_node", "autopilot_node")]
+    time.sleep(3.0)
+    referee = node("landing_referee", ["-p", "duration:=5.0"])
     try:
         referee.wait(timeout=240)
     finally:
@@ -297,6 +337,7 @@ def test_the_launch_files_nodes_with_the_referee_judge_a_landing(tmp_path):
     assert rep["inputs"]["seed"] == 2 and not rep["passed"]
     with open(out / "landing_ros.csv", encoding="utf-8") as f:
         rows = list(csv.DictReader(f))
-    # from the approach on (the referee may start hearing a little after the others start)
-    assert float(rows[-1]["t"]) >= 4.9 and float(rows[0]["x_deck_m"]) < -12.0
+    # from the first state on
+    assert float(rows[0]["t"]) == 0.0 and float(rows[-1]["t"]) >= 4.9
+    assert float(rows[0]["x_deck_m"]) == pytest.approx(-20.0, abs=0.5)
     assert int(float(rows[0]["phase"])) == 0

@@ -131,6 +131,14 @@ def _deck_landing(node, veh, state, publish):
     sc = dl.scenario(dl.declare_case(node), veh)
     pilot = dl.TopicAutopilot(veh, sc)
     pub_phase = node.create_publisher(String, "landing/phase", 10)
+    # a landing referee (it listens to landing/phase once it hears the simulator) is waited
+    # for too, so that it judges the run from its first state
+    node.declare_parameter("landing.wait_for_referee", False)
+    listened = (
+        {"landing/phase": pub_phase}
+        if node.get_parameter("landing.wait_for_referee").value
+        else {}
+    )
 
     def on_contact(m):
         if state["x"] is not None:
@@ -154,7 +162,7 @@ def _deck_landing(node, veh, state, publish):
             # simulation waits meanwhile; a deck_pose publisher discovered late would
             # otherwise leave the vehicle on an open-loop trim for seconds), then the trim
             # until the first deck_pose and an agreeing deck_relative (a few periods)
-            if waiting.missing(inputs):
+            if waiting.missing(inputs, listened):
                 return
             # and beyond TRIM_HOLD s of sim time (a deck_pose lost in a match not yet
             # complete both ways, a ship publisher far behind) a trim command only for a

@@ -97,7 +97,7 @@ def node_parameter_values(sc: Scenario, real_time_factor=1.0) -> dict:
             "lockstep": True,
             "command_timeout": 0.0,
         },
-        "autopilot_node": {"scenario": "deck-landing", **case},
+        "autopilot_node": {"scenario": "deck-landing", "landing.wait_for_referee": True, **case},
         "landing_referee": dict(case),
     }
 
@@ -232,9 +232,10 @@ class TopicAutopilot:
 
 
 class InputWait:
-    """Whether a node's input subscriptions ({topic: subscription}) all have publishers; the
-    ones still missing are logged (once, after ``after`` s of waiting, and again every
-    ``every`` s) so that a user who has not started ship_node sees why nothing moves."""
+    """Whether a node's input subscriptions ({topic: subscription}) all have publishers, and
+    its ``listened`` publishers ({topic: publisher}) subscribers; what is still missing is
+    logged (once, after ``after`` s of waiting, and again every ``every`` s) so that a user
+    who has not started ship_node sees why nothing moves."""
 
     def __init__(self, logger, after=3.0, every=10.0):
         import time
@@ -243,20 +244,23 @@ class InputWait:
         self.since = None
         self.told = -math.inf
 
-    def missing(self, subscriptions) -> list:
+    def missing(self, subscriptions, listened=None) -> list:
         gone = [t for t, s in subscriptions.items() if s.get_publisher_count() == 0]
-        if not gone:
-            return gone
+        deaf = [t for t, p in (listened or {}).items() if p.get_subscription_count() == 0]
+        if not gone and not deaf:
+            return []
         now = self.clock()
         if self.since is None:
             self.since = now
         if now - self.since >= self.after and now - self.told >= self.every:
             self.told = now
+            what = [f"publishers of {', '.join(gone)}"] if gone else []
+            what += [f"a subscriber of {t} (the landing referee)" for t in deaf]
             self.logger.warning(
-                f"waiting for publishers of {', '.join(gone)} before the first command "
+                f"waiting for {' and '.join(what)} before the first command "
                 "(a lockstep simulation holds meanwhile)"
             )
-        return gone
+        return gone + deaf
 
 
 class Referee:
@@ -340,23 +344,40 @@ class RefereeNode:
 
         from ..model.vehicle import make_state
 
-        self.sc = sc
+        self.sc, self.node = sc, node
         # one judged sample on a throwaway referee first: what it calls is compiled (or
         # loaded from the cache) before the run starts, so no early odom is dropped
         x0 = make_state(position_ned=sc.start.position_ned)
         Referee(vehicle, sc, record=True).update(0.0, x0)
         self.ref = Referee(vehicle, sc, record=True)
         self.x, self.t, self.done, self.forced, self.phase = None, None, False, False, "-"
-        # the simulator's topics the judgement needs (what a launcher waits for before it
-        # starts the autopilot, so that the referee hears the run from its first state)
+        # the simulator's topics the judgement needs; the autopilot's only once these are
+        # heard: the autopilot (with landing.wait_for_referee) sends its first command, which
+        # starts the lockstep run, only once landing/phase has a subscriber, so the referee
+        # hears the run from its first state however the nodes are started (ros2 launch
+        # starts them all at once)
         self.sim_inputs = {
             "odom": node.create_subscription(Odometry, "odom", self._on_odom, 50),
             "wrench/contact": node.create_subscription(
                 WrenchStamped, "wrench/contact", self._on_contact, 50
             ),
         }
-        node.create_subscription(String, "landing/phase", self._on_phase, 50)
-        node.create_subscription(JointState, "controls", self._on_controls, 50)
+        self._autopilot_inputs = (
+            (String, "landing/phase", self._on_phase),
+            (JointState, "controls", self._on_controls),
+        )
+        self._listen = node.create_timer(0.02, self._listen_to_the_autopilot)
+
+    def hears_the_simulator(self):
+        return all(s.get_publisher_count() > 0 for s in self.sim_inputs.values())
+
+    def _listen_to_the_autopilot(self):
+        if self._listen is None or not self.hears_the_simulator():
+            return
+        self._listen.cancel()
+        self._listen = None
+        for msg_type, topic, cb in self._autopilot_inputs:
+            self.node.create_subscription(msg_type, topic, cb, 50)
 
     def _on_odom(self, m):
         from .common import odom_to_state, stamp_seconds

@@ -216,7 +216,9 @@ def fly_deck_landing(case, real_time_factor=1.0, record_bag="", duration=None, o
     vehicle = Vehicle()
     sc = dl.scenario(case, vehicle)
     args = dl.node_parameters(sc, real_time_factor)
-    # the referee listens before the nodes start, so it hears the run from its first state
+    # the three nodes at once, as ros2 launch starts them: the autopilot's first command,
+    # which starts the lockstep run, waits for the referee (landing.wait_for_referee), which
+    # waits to hear sim_node, so the referee hears the run from its first state
     rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     node = rclpy.create_node("shroudfan_landing_referee")
     ref = dl.RefereeNode(node, sc, vehicle)
@@ -224,6 +226,7 @@ def fly_deck_landing(case, real_time_factor=1.0, record_bag="", duration=None, o
         [
             _node_cmd("ship_node", *args["ship_node"]),
             _node_cmd("sim_node", *_sim_args(args["sim_node"], record_bag)),
+            _node_cmd("autopilot_node", "-p", "status_period_s:=1e9", *args["autopilot_node"]),
         ]
     )
     duration = float(sc.cfg["scenario.duration"] if duration is None else duration)
@@ -233,13 +236,6 @@ def fly_deck_landing(case, real_time_factor=1.0, record_bag="", duration=None, o
         f"wind over deck {case.wod_speed:g} m/s from {case.wod_direction:g} deg, seed {case.seed}"
     )
     wall_limit = 180.0 + 3.0 * duration / (real_time_factor if real_time_factor > 0 else 1.0)
-    # the autopilot (whose first command starts the lockstep simulation) only once the
-    # referee hears sim_node: a referee discovered late would miss the start of the run
-    t0 = time.monotonic()
-
-    def heard():
-        return all(s.get_publisher_count() > 0 for s in ref.sim_inputs.values())
-
     last = [-1.0]
 
     def tick():
@@ -250,13 +246,4 @@ def fly_deck_landing(case, real_time_factor=1.0, record_bag="", duration=None, o
             out(ref.status())
         return False
 
-    autopilot = _node_cmd("autopilot_node", "-p", "status_period_s:=1e9", *args["autopilot_node"])
-    try:
-        why = _spin(procs, node, stop, wall_limit, heard, out)
-        if why == TICKED:
-            procs.append(_spawn(autopilot))
-            why = _spin(procs, node, stop, wall_limit - (time.monotonic() - t0), tick, out)
-    finally:
-        _end(procs, node)
-    rep, hist = ref.result()
-    return (1 if why == EXITED else 0), rep, hist
+    return _supervise(procs, node, stop, wall_limit, tick, out), *ref.result()
