@@ -649,8 +649,11 @@ def test_nodes_end_on_the_burst_of_sigterms_of_a_killed_launcher():
         kids = [int(k) for k in launcher.stdout.readline().split()]
         try:
             assert len(kids) == 4
-            for _ in kids:
-                assert launcher.stdout.readline().strip() == "ready"
+            ready = 0  # the four write to one pipe: their lines can interleave
+            while ready < len(kids):
+                line = launcher.stdout.readline()
+                assert line, "a node ended before it was ready"
+                ready += line.count("ready")
             launcher.stdin.write("\n")
             launcher.stdin.flush()
             launcher.wait(timeout=10)

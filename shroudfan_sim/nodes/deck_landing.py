@@ -369,7 +369,11 @@ class RefereeNode:
         self._listen = node.create_timer(0.02, self._listen_to_the_autopilot)
 
     def hears_the_simulator(self):
-        return all(s.get_publisher_count() > 0 for s in self.sim_inputs.values())
+        """An odom received (sim_node repeats its state every 0.5 s while it waits), not only
+        a publisher seen: a subscription can see the publisher before the publisher sends
+        to it (the first CI run of this mechanism lost the first 25 ms so), and the contact
+        force's publisher seen."""
+        return self.t is not None and self.sim_inputs["wrench/contact"].get_publisher_count() > 0
 
     def _listen_to_the_autopilot(self):
         if self._listen is None or not self.hears_the_simulator():
