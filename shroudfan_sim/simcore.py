@@ -68,7 +68,6 @@ from .model.frames import (
     quat_ned_frd_to_enu_flu,
     quat_to_dcm,
 )
-
 from .model.params import CONTROL_NAMES
 from .model.slots import CONTROLS, ENV, EULER_STATE, GROUND, OUT, STATE
 from .model.vehicle import Vehicle, make_env, make_state

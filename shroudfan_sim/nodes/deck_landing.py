@@ -339,8 +339,6 @@ class RefereeNode:
     def __init__(self, node, sc: Scenario, vehicle):
         from geometry_msgs.msg import WrenchStamped
         from nav_msgs.msg import Odometry
-        from sensor_msgs.msg import JointState
-        from std_msgs.msg import String
 
         from ..model.vehicle import make_state
 
@@ -356,15 +354,9 @@ class RefereeNode:
         # starts the lockstep run, only once landing/phase has a subscriber, so the referee
         # hears the run from its first state however the nodes are started (ros2 launch
         # starts them all at once)
-        self.sim_inputs = {
-            "odom": node.create_subscription(Odometry, "odom", self._on_odom, 50),
-            "wrench/contact": node.create_subscription(
-                WrenchStamped, "wrench/contact", self._on_contact, 50
-            ),
-        }
-        self._autopilot_inputs = (
-            (String, "landing/phase", self._on_phase),
-            (JointState, "controls", self._on_controls),
+        node.create_subscription(Odometry, "odom", self._on_odom, 50)
+        self._contact = node.create_subscription(
+            WrenchStamped, "wrench/contact", self._on_contact, 50
         )
         self._listen = node.create_timer(0.02, self._listen_to_the_autopilot)
 
@@ -373,15 +365,18 @@ class RefereeNode:
         a publisher seen: a subscription can see the publisher before the publisher sends
         to it (the first CI run of this mechanism lost the first 25 ms so), and the contact
         force's publisher seen."""
-        return self.t is not None and self.sim_inputs["wrench/contact"].get_publisher_count() > 0
+        return self.t is not None and self._contact.get_publisher_count() > 0
 
     def _listen_to_the_autopilot(self):
+        from sensor_msgs.msg import JointState
+        from std_msgs.msg import String
+
         if self._listen is None or not self.hears_the_simulator():
             return
         self._listen.cancel()
         self._listen = None
-        for msg_type, topic, cb in self._autopilot_inputs:
-            self.node.create_subscription(msg_type, topic, cb, 50)
+        self.node.create_subscription(String, "landing/phase", self._on_phase, 50)
+        self.node.create_subscription(JointState, "controls", self._on_controls, 50)
 
     def _on_odom(self, m):
         from .common import odom_to_state, stamp_seconds

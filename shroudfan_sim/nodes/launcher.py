@@ -58,54 +58,40 @@ def _start(cmds):
     return [_spawn(c) for c in cmds], stop
 
 
-EXITED, TICKED, WALL_LIMIT, STOPPED = "exited", "ticked", "wall limit", "stopped"
-
-
-def _spin(procs, node, stop, wall_limit, tick, out):
-    """Spin the launcher's node until ``tick()`` is true (TICKED), a node exits early
-    (EXITED), the wall-clock limit passes (WALL_LIMIT) or a stop signal comes (STOPPED)."""
+def _supervise(procs, node, stop, wall_limit, tick, out):
+    """Spin the launcher's node until ``tick()`` says the run is over, a node exits early
+    (exit code 1), the wall-clock limit passes or a stop signal comes; then end the node and
+    the children (SIGTERM, SIGKILL after 10 s).  Returns the exit code."""
     import rclpy
 
     t0 = time.monotonic()
+    rc = 0
     try:
         while not stop.is_set():
             if time.monotonic() - t0 > wall_limit:
                 out(f"stopped after {wall_limit:.0f} s of wall time")
-                return WALL_LIMIT
+                break
             rclpy.spin_once(node, timeout_sec=0.05)
             if any(p.poll() is not None for p in procs):
                 out("a node exited early")
-                return EXITED
+                rc = 1
+                break
             if tick():
-                return TICKED
+                break
     except KeyboardInterrupt:
         pass
-    return STOPPED
-
-
-def _end(procs, node):
-    """End the launcher's node and the children (SIGTERM, SIGKILL after 10 s)."""
-    import rclpy
-
-    node.destroy_node()
-    rclpy.try_shutdown()
-    for p in procs:
-        if p.poll() is None:
-            p.terminate()
-    for p in procs:
-        try:
-            p.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            p.kill()
-
-
-def _supervise(procs, node, stop, wall_limit, tick, out):
-    """_spin, then _end; the exit code: 1 when a node exited early, else 0."""
-    try:
-        why = _spin(procs, node, stop, wall_limit, tick, out)
     finally:
-        _end(procs, node)
-    return 1 if why == EXITED else 0
+        node.destroy_node()
+        rclpy.try_shutdown()
+        for p in procs:
+            if p.poll() is None:
+                p.terminate()
+        for p in procs:
+            try:
+                p.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+    return rc
 
 
 def run(duration=42.0, real_time_factor=1.0, autopilot=True, record_bag="", out=print):
