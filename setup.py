@@ -28,7 +28,7 @@ setup(
     tests_require=["pytest"],
     entry_points={
         "console_scripts": [
-            "shroudfan-sim = shroudfan_sim.cli:main",
+            "shroudfan-sim = shroudfan_sim.cli.main:main",
             "sim_node = shroudfan_sim.nodes.sim_node:main",
             "trim_node = shroudfan_sim.nodes.trim_node:main",
             "autopilot_node = shroudfan_sim.nodes.autopilot_node:main",

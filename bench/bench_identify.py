@@ -4,7 +4,7 @@
 
 Writes a synthetic table (half out of ground effect with rates, half in ground effect,
 h/R 0.75-3, coefficients CX CY CZ Cl Cm from the default hull plus 1e-3 noise), then runs
-``python -m shroudfan_sim.cli identify`` from ``--src`` (default: this checkout) as a child
+``python -m shroudfan_sim.cli.main identify`` from ``--src`` (default: this checkout) as a child
 process and prints its wall time and peak resident memory (the child's ru_maxrss).
 ``--src`` lets the same table be run against another tree (e.g. ``git archive`` of an older
 commit) for a before/after comparison.
@@ -25,7 +25,7 @@ def write_table(path, rows, seed=0):
     sys.path.insert(0, ROOT)
     import numpy as np
 
-    from shroudfan_sim.model import identify as idf
+    from shroudfan_sim.analysis import identify as idf
     from shroudfan_sim.model import params as prm
 
     rng = np.random.default_rng(seed)
@@ -81,7 +81,7 @@ def main():
     cmd = [
         sys.executable,
         "-m",
-        "shroudfan_sim.cli",
+        "shroudfan_sim.cli.main",
         "identify",
         table,
         "--out",

@@ -33,7 +33,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
-from shroudfan_sim import landing  # noqa: E402
+from shroudfan_sim.scenarios import landing  # noqa: E402
 
 SPEEDS = (0.0, 5.0, 10.0, 15.0, 20.0, 25.0, 30.0)
 

@@ -11,8 +11,8 @@ from scipy.signal import welch
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
-from shroudfan_sim.model import ship as S  # noqa: E402
-from shroudfan_sim.model import wind as W  # noqa: E402
+from shroudfan_sim.world import ship as S  # noqa: E402
+from shroudfan_sim.world import wind as W  # noqa: E402
 
 
 def stats_table(speed_kn=10.0, rel_deg=45.0, seed=1, hours=3.0):

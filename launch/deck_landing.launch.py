@@ -21,7 +21,7 @@ from launch_ros.actions import Node
 
 
 def _nodes(context):
-    from shroudfan_sim.landing import LandingCase
+    from shroudfan_sim.scenarios.landing import LandingCase
     from shroudfan_sim.nodes import deck_landing as dl
 
     def arg(name):

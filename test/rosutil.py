@@ -49,8 +49,8 @@ def start_node(module, domain, params=(), extra_env=None, ros_args=()):
 
 
 def cli_cmd(*args):
-    """``python -m shroudfan_sim.cli ARGS`` (the shroudfan-sim command of this tree)."""
-    return [sys.executable, "-m", "shroudfan_sim.cli", *(str(a) for a in args)]
+    """``python -m shroudfan_sim.cli.main ARGS`` (the shroudfan-sim command of this tree)."""
+    return [sys.executable, "-m", "shroudfan_sim.cli.main", *(str(a) for a in args)]
 
 
 def start_cli(domain, *args):

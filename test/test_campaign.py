@@ -15,8 +15,9 @@ import numpy as np
 import pytest
 import yaml
 
-from shroudfan_sim import campaign as cmp
-from shroudfan_sim import cli, envelope, landing
+from shroudfan_sim.scenarios import campaign as cmp
+from shroudfan_sim.cli import main as cli
+from shroudfan_sim.scenarios import envelope, landing
 from shroudfan_sim.model.params import ParameterError
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -47,7 +48,7 @@ def landing_file(tmp_path_factory):
 
 
 def campaign_cmd(out, landing_file, *extra):
-    return [sys.executable, "-m", "shroudfan_sim.cli", "campaign", *GRID] + [
+    return [sys.executable, "-m", "shroudfan_sim.cli.main", "campaign", *GRID] + [
         "--landing",
         landing_file,
         "--out",

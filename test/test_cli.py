@@ -14,7 +14,7 @@ ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 def run(*args, check=True):
     env = dict(os.environ, PYTHONPATH=ROOT)
     r = subprocess.run(
-        [sys.executable, "-m", "shroudfan_sim.cli", *args],
+        [sys.executable, "-m", "shroudfan_sim.cli.main", *args],
         capture_output=True,
         text=True,
         env=env,

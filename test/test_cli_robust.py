@@ -13,8 +13,8 @@ import sys
 import numpy as np
 import pytest
 
-from shroudfan_sim import cli
-from shroudfan_sim.model import identify as idf
+from shroudfan_sim.cli import main as cli
+from shroudfan_sim.analysis import identify as idf
 
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 
@@ -58,7 +58,7 @@ def test_sweep_speed_count_bounded_in_a_subprocess_with_little_memory():
     env = dict(os.environ, PYTHONPATH=ROOT)
     lim = 1536 * 2**20
     r = subprocess.run(
-        [sys.executable, "-m", "shroudfan_sim.cli", "sweep", "--speeds", "0:1:1e-9"],
+        [sys.executable, "-m", "shroudfan_sim.cli.main", "sweep", "--speeds", "0:1:1e-9"],
         capture_output=True,
         text=True,
         env=env,
@@ -126,7 +126,7 @@ def test_sweep_bad_plot_path_checked_before_the_computation(capsys, no_sweep, tm
 def test_sweep_plots_written_atomically(capsys, tmp_path, monkeypatch):
     """A plot that fails leaves neither a partial nor a temporary file, and the other plot
     (already drawn) is not left behind either."""
-    from shroudfan_sim import plots
+    from shroudfan_sim.analysis import plots
 
     def bad_rl(rl, path):
         open(path, "w").write("partial")
@@ -194,7 +194,7 @@ def bad_configs(tmp_path):
 def test_bad_vehicle_file_one_line_exit_2(
     capsys, tmp_path, bad_configs, monkeypatch, which, msg, cmd
 ):
-    from shroudfan_sim import validate
+    from shroudfan_sim.analysis import validate
 
     monkeypatch.setattr(validate, "run", _never)
     monkeypatch.setattr(idf, "read_table", _never)
@@ -210,7 +210,7 @@ def test_bad_vehicle_file_one_line_exit_2(
 
 @pytest.fixture
 def no_validate(monkeypatch):
-    from shroudfan_sim import validate
+    from shroudfan_sim.analysis import validate
 
     monkeypatch.setattr(validate, "run", _never)
 
@@ -227,7 +227,7 @@ def test_validate_unwritable_out(capsys, tmp_path, no_validate):
 
 
 def test_validate_failure_leaves_no_partial_directory(capsys, tmp_path, monkeypatch):
-    from shroudfan_sim import validate
+    from shroudfan_sim.analysis import validate
 
     def half(out_dir, vehicle=None, plots=True):
         open(os.path.join(out_dir, "validation.json"), "w").write("{")
@@ -250,7 +250,7 @@ def test_validate_failure_leaves_no_partial_directory(capsys, tmp_path, monkeypa
 
 
 def test_validate_writes_into_existing_and_new_directories(capsys, tmp_path, monkeypatch):
-    from shroudfan_sim import validate
+    from shroudfan_sim.analysis import validate
 
     def fake(out_dir, vehicle=None, plots=True):
         os.makedirs(out_dir, exist_ok=True)
@@ -366,7 +366,7 @@ def test_identify_refuses_to_overwrite_its_input(capsys, tmp_path, monkeypatch):
 def test_identify_outputs_are_atomic(capsys, tmp_path, monkeypatch):
     """A failure while writing the outputs (here the plot) leaves the previous files as they
     were and no temporary behind; a success replaces them all, with the usual permissions."""
-    from shroudfan_sim import plots
+    from shroudfan_sim.analysis import plots
 
     table = _csv(tmp_path / "t.csv")
     out, rep = tmp_path / "fit.yaml", tmp_path / "rep.md"

@@ -1,4 +1,4 @@
-"""Conformance to the paper's stated results (shroudfan_sim/conformance.py) as tests.
+"""Conformance to the paper's stated results (shroudfan_sim/analysis/conformance.py) as tests.
 
 Every statement of the conformance report is one test.  Those that hold must keep holding
 (a regression fails CI).  Those that depart are listed in DEPARTS with the reason and run as
@@ -16,7 +16,7 @@ import os
 
 import pytest
 
-from shroudfan_sim import conformance as conf
+from shroudfan_sim.analysis import conformance as conf
 
 pytestmark = pytest.mark.slow
 

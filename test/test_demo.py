@@ -3,7 +3,7 @@ same model, autopilot and set-points `make demo` and the ROS stack fly), to its 
 
 import pytest
 
-from shroudfan_sim import demo
+from shroudfan_sim.scenarios import demo
 
 
 def test_default_scenario_is_flown_to_its_end(params):

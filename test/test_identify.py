@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 import yaml
 
-from shroudfan_sim.model import identify as idf
+from shroudfan_sim.analysis import identify as idf
 from shroudfan_sim.model import params as prm
-from shroudfan_sim.model import reference as ref
+from shroudfan_sim.analysis import reference as ref
 
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 
@@ -165,7 +165,7 @@ def test_cli_identify_and_override_round_trip(tmp_path, params):
         [
             sys.executable,
             "-m",
-            "shroudfan_sim.cli",
+            "shroudfan_sim.cli.main",
             "identify",
             str(csvp),
             "--out",
@@ -195,7 +195,7 @@ def test_cli_identify_and_override_round_trip(tmp_path, params):
     _write_csv(bad, HEADER, [[0, 0, 0, "", 0, 0, 0, "x"]])
     out2 = tmp_path / "nothing.yaml"
     r = subprocess.run(
-        [sys.executable, "-m", "shroudfan_sim.cli", "identify", str(bad), "--out", str(out2)],
+        [sys.executable, "-m", "shroudfan_sim.cli.main", "identify", str(bad), "--out", str(out2)],
         env=env,
         capture_output=True,
         text=True,
@@ -207,7 +207,7 @@ def test_cli_identify_and_override_round_trip(tmp_path, params):
 def test_validate_command(tmp_path):
     env = dict(os.environ, PYTHONPATH=ROOT)
     r = subprocess.run(
-        [sys.executable, "-m", "shroudfan_sim.cli", "validate", "--out", str(tmp_path)],
+        [sys.executable, "-m", "shroudfan_sim.cli.main", "validate", "--out", str(tmp_path)],
         env=env,
         capture_output=True,
         text=True,

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import yaml
 
-from shroudfan_sim import landing
+from shroudfan_sim.scenarios import landing
 from shroudfan_sim.model.frames import euler_to_dcm
 from shroudfan_sim.model.params import ParameterError, config_file
 from shroudfan_sim.model.vehicle import Vehicle, make_state
@@ -79,7 +79,7 @@ def test_relative_pose_on_a_rolled_pitched_deck(vehicle):
 def test_the_autopilot_tracks_a_deck_moving_with_the_ship(vehicle):
     """TrimLQR about the station-keeping trim (ship speed, wind over deck) holds a target moving
     at the ship's velocity with no steady error (the velocity reference is in its state)."""
-    from shroudfan_sim.autopilot import TrimLQR
+    from shroudfan_sim.control.autopilot import TrimLQR
     from shroudfan_sim.model import dynamics as dyn
     from shroudfan_sim.model import trim
     from shroudfan_sim.model.vehicle import make_env

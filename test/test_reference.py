@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from shroudfan_sim.model import reference as ref
+from shroudfan_sim.analysis import reference as ref
 
 
 def test_cheeseman_bennett_and_hayden():

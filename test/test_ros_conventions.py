@@ -12,7 +12,7 @@ from rosutil import ROOT
 
 from shroudfan_sim.model import frames
 from shroudfan_sim.nodes import common
-from shroudfan_sim.scenario import sim_defaults
+from shroudfan_sim.scenarios.scenario import sim_defaults
 
 
 def test_odom_matrix_is_the_frames_conversion():
@@ -101,7 +101,7 @@ def test_package_xml_and_license():
 
 def test_readme_conventions_match_the_model(vehicle):
     """The signs the README states: from a hover trim, a step of each control for 0.5 s."""
-    from shroudfan_sim.simcore import InitialCondition, SimCore
+    from shroudfan_sim.sim.simcore import InitialCondition, SimCore
 
     readme = open(os.path.join(ROOT, "README.md")).read()
     assert "## Conventions" in readme and "0.55 m" in readme

@@ -185,7 +185,7 @@ def test_recorder_sigterm_and_sigint_exit_cleanly(tmp_path):
 
 def test_recover_tool_on_a_torn_mcap(tmp_path):
     from shroudfan_sim.nodes import wire
-    from shroudfan_sim.recorder import BagRecorder
+    from shroudfan_sim.io.recorder import BagRecorder
 
     bag = tmp_path / "torn"
     b = BagRecorder(str(bag), storage="mcap")
@@ -196,7 +196,7 @@ def test_recover_tool_on_a_torn_mcap(tmp_path):
     f = bag / "torn.mcap"
     with open(f, "ab") as fh:
         fh.write(b"\x06" + (10**6).to_bytes(8, "little") + b"partial")  # a chunk torn by a kill
-    r = run([sys.executable, "-m", "shroudfan_sim.recorder", "recover", str(bag)], timeout=60)
+    r = run([sys.executable, "-m", "shroudfan_sim.io.recorder", "recover", str(bag)], timeout=60)
     assert r.returncode == 0, r.stderr
     got, _ = read_bag(bag)
     assert len(got["/odom"]) == 200
@@ -244,7 +244,7 @@ def get_params(lis, node, names):
 def test_sim_node_parameters_through_the_services():
     from rcl_interfaces.srv import DescribeParameters
 
-    from shroudfan_sim.scenario import sim_defaults
+    from shroudfan_sim.scenarios.scenario import sim_defaults
 
     dom = domain_id(340)
     proc = start_node(

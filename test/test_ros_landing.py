@@ -23,8 +23,8 @@ from nav_msgs.msg import Odometry  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 
 from shroudfan_sim.model import frames  # noqa: E402
-from shroudfan_sim.model import ship as ship_mod  # noqa: E402
-from shroudfan_sim.model import wind as wind_mod  # noqa: E402
+from shroudfan_sim.world import ship as ship_mod  # noqa: E402
+from shroudfan_sim.world import wind as wind_mod  # noqa: E402
 
 
 def _odom_at(enu):
@@ -140,7 +140,7 @@ def test_the_deck_landing_autopilot_holds_the_lockstep_until_its_deck_inputs_are
     from sensor_msgs.msg import JointState
     from std_msgs.msg import String
 
-    from shroudfan_sim.landing import LandingCase
+    from shroudfan_sim.scenarios.landing import LandingCase
     from shroudfan_sim.model.params import config_file
     from shroudfan_sim.model.vehicle import Vehicle
     from shroudfan_sim.nodes import deck_landing as dl
@@ -297,7 +297,7 @@ def test_the_launch_files_nodes_with_the_referee_judge_a_landing(tmp_path):
     run from its first state (the autopilot waits for it: landing.wait_for_referee)."""
     import py_compile
 
-    from shroudfan_sim.landing import LandingCase
+    from shroudfan_sim.scenarios.landing import LandingCase
     from shroudfan_sim.model.params import config_file
     from shroudfan_sim.nodes import deck_landing as dl
 

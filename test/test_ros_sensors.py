@@ -19,8 +19,8 @@ from nav_msgs.msg import Odometry  # noqa: E402
 from sensor_msgs.msg import Imu, NavSatFix, Range  # noqa: E402
 
 from shroudfan_sim.model import frames  # noqa: E402
-from shroudfan_sim.model import sensors as sen  # noqa: E402
-from shroudfan_sim.simcore import deck_quaternion_enu  # noqa: E402
+from shroudfan_sim.world import sensors as sen  # noqa: E402
+from shroudfan_sim.sim.simcore import deck_quaternion_enu  # noqa: E402
 
 CFG = sen.load_config()
 SENSORS = {"imu": Imu, "range": Range, "fix": NavSatFix, "deck_relative": PoseStamped}

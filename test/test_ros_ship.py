@@ -18,7 +18,7 @@ from nav_msgs.msg import Odometry  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 
 from shroudfan_sim.model import frames  # noqa: E402
-from shroudfan_sim.model import ship as ship_mod  # noqa: E402
+from shroudfan_sim.world import ship as ship_mod  # noqa: E402
 
 # the deck-pose rejection counters of sim_node's /diagnostics "inputs" status
 DECK_REJECTIONS = (

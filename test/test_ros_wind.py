@@ -17,7 +17,7 @@ from geometry_msgs.msg import TwistStamped  # noqa: E402
 from nav_msgs.msg import Odometry  # noqa: E402
 
 from shroudfan_sim.model import params as prm  # noqa: E402
-from shroudfan_sim.model.wind import MeanWind  # noqa: E402
+from shroudfan_sim.world.wind import MeanWind  # noqa: E402
 
 R = prm.load().R
 

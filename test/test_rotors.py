@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from shroudfan_sim.model import params as prm
-from shroudfan_sim.model import reference as ref
+from shroudfan_sim.analysis import reference as ref
 from shroudfan_sim.model import trim
 from shroudfan_sim.model.atmosphere import RHO0 as RHO
 from shroudfan_sim.model.rotors import NROT_OUT, rotor_system

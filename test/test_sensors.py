@@ -10,12 +10,12 @@ import pytest
 
 from shroudfan_sim.model import frames
 from shroudfan_sim.model import ground as gnd
-from shroudfan_sim.model import sensors as sen
+from shroudfan_sim.world import sensors as sen
 from shroudfan_sim.model.atmosphere import G0
 from shroudfan_sim.model.params import ParameterError
 from shroudfan_sim.model.slots import OUT, STATE
 from shroudfan_sim.model.vehicle import Vehicle, make_env, make_state
-from shroudfan_sim.simcore import InitialCondition, SimCore, deck_quaternion_enu
+from shroudfan_sim.sim.simcore import InitialCondition, SimCore, deck_quaternion_enu
 
 CFG = sen.load_config()
 _POS, _QUAT = STATE.slice("position"), STATE.slice("quat")
@@ -306,7 +306,7 @@ def test_simcore_keeps_the_deck_heading_for_deck_relative(vehicle):
 
 
 def test_simcore_with_a_ship_gives_the_pose_relative_to_its_spot(vehicle):
-    from shroudfan_sim.model.ship import Ship
+    from shroudfan_sim.world.ship import Ship
 
     ship = Ship(sea_state=4, speed=5.0, heading=0.7, seed=3)
     ic = InitialCondition(h_over_r=10.0, deck_height=float(-ship.spot(0.0).position[2]))
@@ -388,7 +388,7 @@ def test_config_is_validated_naming_the_key():
 def test_noise_scale_per_vehicle_multiplies_every_error():
     """noise=(0, 1, 2.5) with equal seeds: the same draws, so the errors are exactly 0, e and
     2.5 e (Gauss-Markov start, its steps and the white noise alike)."""
-    from shroudfan_sim.model.sensors import DeckRelative
+    from shroudfan_sim.world.sensors import DeckRelative
     from shroudfan_sim.model.vehicle import make_state
 
     X = np.stack([make_state(position_ned=(1.0, 2.0, -3.0))] * 3)

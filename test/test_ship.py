@@ -9,7 +9,7 @@ import pytest
 from scipy.signal import welch
 
 from shroudfan_sim.model import frames, ground
-from shroudfan_sim.model import ship as S
+from shroudfan_sim.world import ship as S
 from shroudfan_sim.model.params import ParameterError
 from shroudfan_sim.model.slots import GROUND
 

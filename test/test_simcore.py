@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from shroudfan_sim.model.slots import ENV
-from shroudfan_sim.simcore import InitialCondition, SimCore, deck_quaternion_enu
+from shroudfan_sim.sim.simcore import InitialCondition, SimCore, deck_quaternion_enu
 
 
 def test_deck_start_rests_on_the_deck(vehicle):

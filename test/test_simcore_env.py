@@ -8,10 +8,10 @@ import pytest
 
 from shroudfan_sim.model import trim as T
 from shroudfan_sim.model.frames import enu_to_ned, ned_to_enu, quat_to_dcm
-from shroudfan_sim.model.ship import Ship
+from shroudfan_sim.world.ship import Ship
 from shroudfan_sim.model.slots import ENV, OUT, STATE
-from shroudfan_sim.model.wind import Wind
-from shroudfan_sim.simcore import InitialCondition, SimCore
+from shroudfan_sim.world.wind import Wind
+from shroudfan_sim.sim.simcore import InitialCondition, SimCore
 
 POS, VEL, QUAT = STATE.slice("position"), STATE.slice("velocity"), STATE.slice("quat")
 
@@ -88,7 +88,7 @@ GS = ENV.slice("ground")
 def _deck_truth(t):
     """A flight deck 6 m above the sea moving north at 5 m/s and rising 0.2 m/s, rolled
     2 deg, its x axis north: (spot ENU, attitude quaternion FLU -> ENU)."""
-    from shroudfan_sim.simcore import deck_quaternion_enu
+    from shroudfan_sim.sim.simcore import deck_quaternion_enu
 
     return np.array([0.0, 5.0 * t, 6.0 + 0.2 * t]), deck_quaternion_enu(
         roll=math.radians(2.0), yaw=math.pi / 2

@@ -8,13 +8,13 @@ import time
 import numpy as np
 import pytest
 
-from shroudfan_sim import simcore as sc
+from shroudfan_sim.sim import simcore as sc
 from shroudfan_sim.model import ground as gnd
 from shroudfan_sim.model import params as prm
 from shroudfan_sim.model.frames import quat_to_dcm
 from shroudfan_sim.model.slots import OUT, ENV
 from shroudfan_sim.model.vehicle import Vehicle, make_state
-from shroudfan_sim.simcore import InitialCondition, SimCore, deck_quaternion_enu
+from shroudfan_sim.sim.simcore import InitialCondition, SimCore, deck_quaternion_enu
 
 ALL = ["lateral_cyclic", "longitudinal_cyclic", "collective", "differential_collective"]
 FLAT = deck_quaternion_enu()

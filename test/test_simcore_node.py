@@ -63,7 +63,7 @@ def test_sim_node_puts_the_sea_beyond_the_flight_decks_edges():
     height over the ground is its height over ENU z 0), and over the deck once the pose puts
     the spot 5 m ahead of it (found: the deck plane of deck_pose went on without end, so a
     vehicle that fell behind the ship rested on a deck that was not there)."""
-    from shroudfan_sim.simcore import deck_quaternion_enu
+    from shroudfan_sim.sim.simcore import deck_quaternion_enu
 
     dom = domain_id(1314)
     params = [

@@ -167,7 +167,7 @@ def test_root_locus_figure_labels_do_not_overlap():
     """Issue 9 item 11 (Fig. 13 labels overlapped): every branch is named once, in a legend
     beside the panel, and no two texts of the figure overlap."""
     pytest.importorskip("matplotlib")
-    from shroudfan_sim import plots
+    from shroudfan_sim.analysis import plots
 
     speeds = list(range(6))
     reals = [-0.5, -0.52, -0.55, -1.0, -1.02]  # real branches that start close together

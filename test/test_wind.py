@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from scipy.signal import welch
 
-from shroudfan_sim.model import ship as S
-from shroudfan_sim.model import wind as W
+from shroudfan_sim.world import ship as S
+from shroudfan_sim.world import wind as W
 
 FT = 0.3048
 

@@ -48,7 +48,7 @@ Whole-set fit (``--whole-set``, issue 9 item 4): the stages above fit each free 
 to its own target; the whole set then moves the parameters that the paper's statements
 (rather than a physical reference) set -- hull.X1, X2, M1, M2, the ground pitch stiffness
 r, rotor_ground.shroud_image_factor and shroud.image_inplane_factor -- against every entry
-of the conformance report at once (shroudfan_sim/conformance.py): a pattern search that
+of the conformance report at once (shroudfan_sim/analysis/conformance.py): a pattern search that
 maximises the number of holding entries (ties: the smaller staged-target residual), each
 round evaluating the 2 n neighbours on a Dask cluster (embedded LocalCluster, or
 --scheduler).  Kept out of it, as the issue asks: the Cheeseman-Bennett fit of the free
@@ -75,7 +75,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 
 from shroudfan_sim.model.slots import OUT  # noqa: E402
 from shroudfan_sim.model import params as prm  # noqa: E402
-from shroudfan_sim.model import reference as ref  # noqa: E402
+from shroudfan_sim.analysis import reference as ref  # noqa: E402
 from shroudfan_sim.model import trim  # noqa: E402
 from shroudfan_sim.model.ground import tau_of  # noqa: E402
 from shroudfan_sim.model.vehicle import Vehicle  # noqa: E402
@@ -305,7 +305,7 @@ SLOPE_RATIO = 0.5  # paper, Fig. 10b-c: "an important slope reduction" read as o
 
 def slope_ratios(params):
     """Shrouded over free d(X_T)/dtheta and d(M_T)/dtheta at V = 0, h/R 1 and 2."""
-    from shroudfan_sim.conformance import _pitch_slopes
+    from shroudfan_sim.analysis.conformance import _pitch_slopes
 
     sh, fr = Vehicle(params), Vehicle(params, shrouded=False)
     c = trim.hover(sh).collective
@@ -374,7 +374,7 @@ def staged_residual(params):
 def evaluate_point(path, overrides):
     """(holding ids, {id: reason}, staged residual) of the conformance set at a point (run on
     a worker)."""
-    from shroudfan_sim import conformance as conf
+    from shroudfan_sim.analysis import conformance as conf
 
     params = prm.load(path).with_overrides(overrides)
     entries, _ = conf.run(params)
@@ -485,7 +485,7 @@ def tradeoff_lines(x, best, last):
 
 
 def main_whole_set(args, path):
-    from shroudfan_sim.campaign import _client
+    from shroudfan_sim.scenarios.campaign import _client
 
     # the workers import shroudfan_sim from this tree, not an installed copy
     root = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")

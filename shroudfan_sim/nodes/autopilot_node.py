@@ -1,6 +1,6 @@
 """autopilot_node: an example autopilot over the topics, with a status line.
 
-scenario:=default (the reference LQR of shroudfan_sim.autopilot flying the demo scenario):
+scenario:=default (the reference LQR of shroudfan_sim.control.autopilot flying the demo scenario):
   sub odom (nav_msgs/Odometry), rotor_inflow (sensor_msgs/JointState);
   pub controls (sensor_msgs/JointState).
 scenario:=deck-landing (landing.DeckLandingAutopilot of the case landing.sea_state,
@@ -25,8 +25,8 @@ import sys
 
 import numpy as np
 
-from .. import scenario
-from ..autopilot import HoverLQR
+from ..scenarios import scenario
+from ..control.autopilot import HoverLQR
 from ..model.frames import euler_from_quat
 from ..model.params import CONTROL_NAMES
 from ..model.slots import STATE
@@ -125,7 +125,7 @@ def _deck_landing(node, veh, state, publish):
     from geometry_msgs.msg import PoseStamped, WrenchStamped
     from std_msgs.msg import String
 
-    from .. import landing
+    from ..scenarios import landing
     from . import deck_landing as dl
 
     sc = dl.scenario(dl.declare_case(node), veh)

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import landing
+from ..scenarios import landing
 from ..model import frames
 from ..model.slots import GROUND, STATE
 
@@ -418,8 +418,8 @@ def write_outputs(out_dir, case, rep, hist, name="landing_ros", title="deck land
     import json
     import os
 
-    from .. import plots
-    from ..jsonable import jsonable
+    from ..analysis import plots
+    from ..io.jsonable import jsonable
 
     os.makedirs(out_dir, exist_ok=True)
     with open(os.path.join(out_dir, "landing_report.json"), "w", encoding="utf-8") as f:

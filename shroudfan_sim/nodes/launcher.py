@@ -176,7 +176,7 @@ def run_deck_landing(
 ):
     """The deck-landing scenario over ROS with its report printed (and written to out_dir):
     0 when the landing passes its limits, 1 when it fails (or a node exits early)."""
-    from .. import landing
+    from ..scenarios import landing
     from . import deck_landing as dl
 
     rc, rep, hist = fly_deck_landing(case, real_time_factor, record_bag, duration, out=out)

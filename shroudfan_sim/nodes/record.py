@@ -1,6 +1,6 @@
 """Record sim_node's topics into a rosbag2 (serialised messages as they arrive), under their
 fully qualified names (`/odom`, `/uav1/odom`, `/clock`), flushed every 0.5 s so that a killed
-recorder loses at most that (see shroudfan_sim.recorder).  SIGINT/SIGTERM end it cleanly."""
+recorder loses at most that (see shroudfan_sim.io.recorder).  SIGINT/SIGTERM end it cleanly."""
 
 from __future__ import annotations
 
@@ -40,7 +40,7 @@ def record(path, duration, storage="sqlite3", namespace="", node=None, should_st
     returns the number of messages written.  ValueError if the bag cannot be created."""
     import rclpy
 
-    from ..recorder import BagRecorder
+    from ..io.recorder import BagRecorder
     from .common import StopEvent, install_stop_handlers
 
     bag = BagRecorder(path, storage=storage)  # before anything starts: a bad path fails here

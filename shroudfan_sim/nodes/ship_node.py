@@ -115,7 +115,7 @@ def make_source(g):
     """The motion source of the parameters: a Ship, or a DeckReplay of ``replay_csv`` (whose
     c.g. is found from the recorded spot with the configured lever arm).  Raises ValueError
     naming the parameter."""
-    from ..model import ship as ship_mod
+    from ..world import ship as ship_mod
 
     if g["replay_csv"]:
         try:
@@ -166,7 +166,7 @@ class ShipNode:
         from nav_msgs.msg import Odometry
         from rosgraph_msgs.msg import Clock
 
-        from ..model import ship as ship_mod
+        from ..world import ship as ship_mod
 
         self.node = node
         g = declare(node, SPECS, DEFAULTS, check_value)
@@ -207,8 +207,8 @@ class ShipNode:
 
     def _make_wind(self, g):
         """The wind at the vehicle (model.wind.Wind with this ship), or None when off."""
-        from ..model import ship as ship_mod
-        from ..model.wind import Wind
+        from ..world import ship as ship_mod
+        from ..world.wind import Wind
 
         if g["wind.speed"] <= 0.0 and g["wind.turbulence"] == "none":
             return None

@@ -43,7 +43,7 @@ import numpy as np
 
 from ..model import dynamics as dyn
 from ..model import frames
-from ..scenario import sim_defaults
+from ..scenarios.scenario import sim_defaults
 from .parameters import Spec, declare, spec_problem
 from .common import (
     load_vehicle,
@@ -258,7 +258,7 @@ class SimNode:
             g[k] = float(g[k])
         self.recorder = None
         if g["record_bag"]:
-            from ..recorder import BagRecorder
+            from ..io.recorder import BagRecorder
 
             self.recorder = BagRecorder(
                 g["record_bag"], storage=g["record_storage"]
@@ -345,7 +345,7 @@ class SimNode:
         self._diverged_wall = None
 
     def _make_core(self, g):
-        from ..simcore import InitialCondition, SimCore
+        from ..sim.simcore import InitialCondition, SimCore
 
         vehicle = load_vehicle(g["vehicle_config"])
         ic = InitialCondition(
@@ -362,7 +362,7 @@ class SimNode:
         wind = None
         if g["wind.speed"] > 0.0 or g["wind.turbulence"] != "none":
             from ..model.frames import ned_heading_from_enu_yaw
-            from ..model.wind import Wind
+            from ..world.wind import Wind
 
             wind = Wind(
                 speed=float(g["wind.speed"]),
@@ -389,7 +389,7 @@ class SimNode:
     def _make_sensors(g):
         """The sensor suite of the sensors.* parameters (None when every sensor is off)."""
         from ..model import params as prm
-        from ..model import sensors as sen
+        from ..world import sensors as sen
 
         on = {k: bool(g["sensors.enabled"] and g[f"sensors.{k}"]) for k in SENSOR_TOPICS}
         if not any(on.values()):

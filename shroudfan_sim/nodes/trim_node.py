@@ -37,7 +37,7 @@ import json
 import math
 import sys
 
-from ..jsonable import jsonable
+from ..io.jsonable import jsonable
 from ..model.frames import ned_heading_from_enu_yaw
 from .common import load_vehicle, rep103_attitude
 from .parameters import Spec, declare, spec_problem

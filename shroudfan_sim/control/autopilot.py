@@ -17,9 +17,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import solve_continuous_are
 
-from .model import stability, trim
-from .model.frames import euler_from_dcm_batch, euler_to_dcm_batch, quat_to_dcm_batch
-from .model.slots import CONTROLS, EULER_STATE, STATE
+from ..model import stability, trim
+from ..model.frames import euler_from_dcm_batch, euler_to_dcm_batch, quat_to_dcm_batch
+from ..model.slots import CONTROLS, EULER_STATE, STATE
 
 # state weights (u, v, w, phi, theta, psi, p, q, r, x, y, z) and control weights
 _Q = np.diag([1.0, 1.0, 2.0, 20.0, 20.0, 5.0, 2.0, 2.0, 2.0, 0.6, 0.6, 3.0])

@@ -39,8 +39,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .atmosphere import G0 as G  # m/s^2, standard gravity
-from .params import (
+from ..model.atmosphere import G0 as G  # m/s^2, standard gravity
+from ..model.params import (
     ParameterError,
     _any as _finite,
     _get,
@@ -51,8 +51,8 @@ from .params import (
     read_yaml,
     validate_leaves,
 )
-from .frames import euler_to_dcm_batch
-from .slots import GROUND
+from ..model.frames import euler_to_dcm_batch
+from ..model.slots import GROUND
 
 KNOT = 1852.0 / 3600.0
 

@@ -177,7 +177,7 @@ def identification_figure(table, fit, out_dir):
     """Model (fitted) against the identification data, one panel per coefficient."""
     import os
 
-    from .model.identify import COEFFS, model_coefficients
+    from .identify import COEFFS, model_coefficients
 
     plt = _plt()
     os.makedirs(out_dir, exist_ok=True)

@@ -28,20 +28,20 @@ from enum import IntEnum
 
 import numpy as np
 
-from .autopilot import Gains, TrimLQR, track_batch
-from .model import dynamics as dyn
-from .model.contact import contact_points
-from .model import ground as gnd
-from .model.atmosphere import G0
-from .model import ship as shipmod
-from .model import trim as trim_mod
-from .model import wind as windmod
-from .model.frames import euler_from_dcm_batch, euler_to_dcm, quat_to_dcm_batch
-from .model.params import ParameterError, config_file, read_yaml, validate_leaves
-from .model.params import _any as _finite, _nonneg, _open, _pos
-from .model.sensors import DeckRelative
-from .model.slots import CONTROLS, ENV, GROUND, OUT, STATE
-from .model.vehicle import Vehicle, make_env, make_state
+from ..control.autopilot import Gains, TrimLQR, track_batch
+from ..model import dynamics as dyn
+from ..model.contact import contact_points
+from ..model import ground as gnd
+from ..model.atmosphere import G0
+from ..world import ship as shipmod
+from ..model import trim as trim_mod
+from ..world import wind as windmod
+from ..model.frames import euler_from_dcm_batch, euler_to_dcm, quat_to_dcm_batch
+from ..model.params import ParameterError, config_file, read_yaml, validate_leaves
+from ..model.params import _any as _finite, _nonneg, _open, _pos
+from ..world.sensors import DeckRelative
+from ..model.slots import CONTROLS, ENV, GROUND, OUT, STATE
+from ..model.vehicle import Vehicle, make_env, make_state
 
 
 class Phase(IntEnum):

@@ -16,8 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 import yaml
 
-from .model.frames import enu_to_ned, ned_heading_from_enu_yaw
-from .model.params import ParameterError, config_file
+from ..model.frames import enu_to_ned, ned_heading_from_enu_yaw
+from ..model.params import ParameterError, config_file
 
 # (time s, distance along the start heading m, to its right m, height over the deck: m or
 # ("R", h/R), yaw relative to the start heading deg); the first height is the start's own

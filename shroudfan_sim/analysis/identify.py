@@ -19,11 +19,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import least_squares
 
-from . import params as prm
-from .ground import tau_of
-from .atmosphere import RHO0
-from .hull import hull_loads
-from .jit import njit_parallel, prange
+from ..model import params as prm
+from ..model.ground import tau_of
+from ..model.atmosphere import RHO0
+from ..model.hull import hull_loads
+from ..model.jit import njit_parallel, prange
 
 REQUIRED = ("alpha_deg", "beta_x_deg", "k", "h_over_r", "roll_deg", "pitch_deg", "gamma_deg")
 COEFFS = ("CX", "CY", "CZ", "Cl", "Cm", "Cn")

@@ -9,15 +9,15 @@ import os
 
 import numpy as np
 
-from .jsonable import jsonable
-from .model import reference as ref
-from .model import trim
-from .model.ground import tau_of
-from .model.atmosphere import RHO0
-from .model.hull import hull_loads
-from .model.params import PI
-from .model.slots import OUT
-from .model.vehicle import Vehicle
+from ..io.jsonable import jsonable
+from . import reference as ref
+from ..model import trim
+from ..model.ground import tau_of
+from ..model.atmosphere import RHO0
+from ..model.hull import hull_loads
+from ..model.params import PI
+from ..model.slots import OUT
+from ..model.vehicle import Vehicle
 
 OI = OUT.I
 

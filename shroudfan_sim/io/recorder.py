@@ -14,7 +14,7 @@ A recording survives the death of its process (SIGKILL, an OOM kill) up to the l
     one write; the next chunk overwrites the provisional tail, a clean close writes the full
     summary.
 If the process died in the middle of a flush (a window of milliseconds), run
-    python -m shroudfan_sim.recorder recover DIR
+    python -m shroudfan_sim.io.recorder recover DIR
 which rolls back a half-written sqlite3 transaction, cuts a torn mcap tail back to the last
 complete chunk, and rewrites metadata.yaml from what the storage file holds.
 """
@@ -297,7 +297,7 @@ def _repair_mcap(path):
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else argv
     if len(argv) != 2 or argv[0] != "recover":
-        print("usage: python -m shroudfan_sim.recorder recover BAG_DIR", file=sys.stderr)
+        print("usage: python -m shroudfan_sim.io.recorder recover BAG_DIR", file=sys.stderr)
         return 2
     try:
         n = recover(argv[1])

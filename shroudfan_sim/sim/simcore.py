@@ -50,13 +50,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .model import dynamics as dyn
-from .model.contact import contact_points
-from .model import ground as gnd
-from .model import params as prm
-from .model import trim as trim_mod
-from .model.atmosphere import G0
-from .model.frames import (
+from ..model import dynamics as dyn
+from ..model.contact import contact_points
+from ..model import ground as gnd
+from ..model import params as prm
+from ..model import trim as trim_mod
+from ..model.atmosphere import G0
+from ..model.frames import (
     enu_to_ned,
     frd_to_flu,
     ned_heading_from_enu_yaw,
@@ -68,9 +68,9 @@ from .model.frames import (
     quat_ned_frd_to_enu_flu,
     quat_to_dcm,
 )
-from .model.params import CONTROL_NAMES
-from .model.slots import CONTROLS, ENV, EULER_STATE, GROUND, OUT, STATE
-from .model.vehicle import Vehicle, make_env, make_state
+from ..model.params import CONTROL_NAMES
+from ..model.slots import CONTROLS, ENV, EULER_STATE, GROUND, OUT, STATE
+from ..model.vehicle import Vehicle, make_env, make_state
 
 # named slots of the flat arrays
 _GS = ENV.slice("ground")  # the ground plane in E

@@ -51,7 +51,7 @@ from collections import deque
 
 import numpy as np
 
-from .params import (
+from ..model.params import (
     ParameterError,
     _any,
     _get,
@@ -62,8 +62,8 @@ from .params import (
     read_yaml,
     validate_leaves,
 )
-from .frames import quat_canonical, quat_conj, quat_from_rotvec, quat_mul, quat_to_dcm_batch
-from .slots import ENV, GROUND, OUT, STATE
+from ..model.frames import quat_canonical, quat_conj, quat_from_rotvec, quat_mul, quat_to_dcm_batch
+from ..model.slots import ENV, GROUND, OUT, STATE
 
 T_EPS = 1e-9  # s: a time within this of a sample or delivery time has reached it
 QUEUE_MAX = 65536  # measurements a sensor holds for pop; the oldest go beyond (nobody pops)

@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 
-from .atmosphere import RHO0
+from ..model.atmosphere import RHO0
 
 
 def cheeseman_bennett(z_over_r):

@@ -32,8 +32,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .model.params import ParameterError, config_file, read_yaml, validate_leaves
-from .model.params import _nonneg
+from ..model.params import ParameterError, config_file, read_yaml, validate_leaves
+from ..model.params import _nonneg
 
 FORMAT = "shroudfan_sim landing campaign 1"
 DEFAULT_CHUNK = 16  # landings per fly_batch call: the batch kernels' sweet spot on one core

@@ -11,12 +11,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import scenario
-from .autopilot import HoverLQR
-from .model import dynamics as dyn
-from .model.slots import OUT as OUT_ROW, STATE
-from .model import ground as gnd
-from .model.frames import euler_from_quat
-from .model.vehicle import Vehicle, flag_names, make_env, make_state
+from ..control.autopilot import HoverLQR
+from ..model import dynamics as dyn
+from ..model.slots import OUT as OUT_ROW, STATE
+from ..model import ground as gnd
+from ..model.frames import euler_from_quat
+from ..model.vehicle import Vehicle, flag_names, make_env, make_state
 
 OI = OUT_ROW.I
 SI = STATE.I

@@ -10,9 +10,9 @@ import re
 import sys
 import tempfile
 
-from .jsonable import jsonable
-from .model.params import ParameterError
-from .model.slots import CONTROL_NAMES
+from ..io.jsonable import jsonable
+from ..model.params import ParameterError
+from ..model.slots import CONTROL_NAMES
 
 
 MAX_SWEEP_POINTS = 10000  # speeds x heights of one sweep (each is a trim and a linearisation)
@@ -184,7 +184,7 @@ def _check_config(path):
 
 
 def _load_params(path):
-    from .model import params as prm
+    from ..model import params as prm
 
     _check_config(path)
     try:
@@ -277,8 +277,8 @@ def _add_loads(sub):
 
 
 def _cmd_loads(a):
-    from .model import trim
-    from .model.vehicle import Vehicle, condition
+    from ..model import trim
+    from ..model.vehicle import Vehicle, condition
 
     params = _load_params(a.config)
     veh = Vehicle(params, shrouded=not a.no_shroud)
@@ -468,7 +468,7 @@ def _add_trim(sub):
 
 
 def _condition(a, speed=None, hr="unset"):
-    from .model.trim import TrimCondition
+    from ..model.trim import TrimCondition
 
     return TrimCondition(
         speed=a.speed if speed is None else speed,
@@ -479,7 +479,7 @@ def _condition(a, speed=None, hr="unset"):
 
 
 def _vehicle(a):
-    from .model.vehicle import Vehicle
+    from ..model.vehicle import Vehicle
 
     return Vehicle(_load_params(a.config))
 
@@ -510,7 +510,7 @@ def _print_trim(d):
 
 
 def _cmd_trim(a):
-    from .model.trim import trim
+    from ..model.trim import trim
 
     d = trim(_vehicle(a), _condition(a)).to_dict()
     if a.json:
@@ -521,8 +521,8 @@ def _cmd_trim(a):
 
 
 def _cmd_modes(a):
-    from .model import stability
-    from .model.trim import trim
+    from ..model import stability
+    from ..model.trim import trim
 
     veh = _vehicle(a)
     tr = trim(veh, _condition(a))
@@ -543,8 +543,8 @@ def _cmd_modes(a):
 def _cmd_sweep(a):
     import time
 
-    from .model import stability
-    from .model.trim import sweep
+    from ..model import stability
+    from ..model.trim import sweep
 
     if len(a.speeds) * len(a.h_over_r) > MAX_SWEEP_POINTS:
         raise CliError(
@@ -587,7 +587,7 @@ def _cmd_sweep(a):
         }
     out["elapsed_s"] = time.perf_counter() - t0
     if plot_trim or plot_rl:
-        from . import plots
+        from ..analysis import plots
 
         with _Staged() as st:
             if plot_trim:
@@ -636,7 +636,7 @@ def _add_demo(sub):
 
 
 def _cmd_demo(a):
-    from . import demo
+    from ..scenarios import demo
 
     return demo.run(
         _load_params(a.config), duration=a.duration, real_time_factor=a.real_time_factor
@@ -694,12 +694,12 @@ def _add_ros(sub):
 
 
 def _cmd_ros(a):
-    from .nodes import launcher
+    from ..nodes import launcher
 
     if a.record_bag:
         _check_new_dir("--record-bag", a.record_bag)
     if a.scenario == "deck-landing":
-        from .landing import LandingCase
+        from ..scenarios.landing import LandingCase
 
         out = _check_out_dir("--out", a.out) if a.out else None
         spd, dr = a.wind_over_deck
@@ -720,7 +720,7 @@ def _cmd_ros(a):
 
 
 def _cmd_record(a):
-    from .nodes import record
+    from ..nodes import record
 
     _check_new_dir("--out", a.out)
     n = record.record(a.out, a.duration, storage=a.storage, namespace=a.namespace)
@@ -731,7 +731,7 @@ def _cmd_record(a):
 def _cmd_trim_request(a):
     import rclpy
 
-    from .nodes.trim_client import request_trim
+    from ..nodes.trim_client import request_trim
 
     rclpy.init()
     node = rclpy.create_node("trim_request_cli")
@@ -773,7 +773,7 @@ def _add_identify(sub):
 def _cmd_identify(a):
     import yaml
 
-    from .model import identify as idf
+    from ..analysis import identify as idf
 
     # every output checked before reading or fitting anything (a fit can take minutes)
     out = _check_out_file("--out", a.out)
@@ -812,7 +812,7 @@ def _cmd_identify(a):
             with open(st.file(report), "w", encoding="utf-8") as f:
                 f.write(rep)
         if plot_dir:
-            from . import plots
+            from ..analysis import plots
 
             plots.identification_figure(table, fit, st.directory(plot_dir))
         st.commit()
@@ -821,8 +821,8 @@ def _cmd_identify(a):
 
 
 def _cmd_validate(a):
-    from . import validate
-    from .model.vehicle import Vehicle
+    from ..analysis import validate
+    from ..model.vehicle import Vehicle
 
     out = _check_out_dir("--out", a.out)
     veh = Vehicle(_load_params(a.config))
@@ -855,7 +855,7 @@ def _add_conformance(sub):
 
 
 def _cmd_conformance(a):
-    from . import conformance as conf
+    from ..analysis import conformance as conf
 
     out = _check_out_dir("--out", a.out) if a.out else None
     baseline = None
@@ -894,7 +894,7 @@ def _cmd_conformance(a):
 
 def _axis(name, lo, hi, integer=False):
     def parse(text):
-        from .campaign import parse_values
+        from ..scenarios.campaign import parse_values
 
         try:
             return parse_values(text, name, lo, hi, integer=integer)
@@ -992,8 +992,8 @@ def _add_campaign(sub):
 
 
 def _cmd_campaign(a):
-    from . import campaign as cmp
-    from . import landing
+    from ..scenarios import campaign as cmp
+    from ..scenarios import landing
 
     if a.scheduler is not None and a.workers is not None:
         raise CliError("--workers: the embedded cluster's size; not with --scheduler")
@@ -1029,7 +1029,7 @@ def _cmd_campaign(a):
 
 
 def _cmd_envelope(a):
-    from . import envelope as env
+    from ..scenarios import envelope as env
 
     plot = _check_out_file("--plot", a.plot) if a.plot else None
     try:
@@ -1109,7 +1109,7 @@ def _add_land(sub):
 
 
 def _cmd_land(a):
-    from . import landing
+    from ..scenarios import landing
 
     if not 1 <= a.seeds <= 1000:
         raise CliError("--seeds: between 1 and 1000")
@@ -1128,7 +1128,7 @@ def _cmd_land(a):
         for r in reports:
             print(landing.report_text(r))
     if out is not None:
-        from . import plots
+        from ..analysis import plots
 
         with _Staged() as st:
             d = st.directory(out)
