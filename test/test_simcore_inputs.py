@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from shroudfan_sim.sim import simcore as sc
+from shroudfan_sim.sim import deck
 from shroudfan_sim.model import ground as gnd
 from shroudfan_sim.model import params as prm
 from shroudfan_sim.model.frames import quat_to_dcm
@@ -45,7 +46,7 @@ def test_one_moving_pose_pair_then_silence_does_not_carry_the_vehicle_away(vehic
     rise = c.odom()[0][2] - z0
     # the pose's own 1 cm, then on for one interval, the late hold and half the decay time at
     # most, then stopped
-    assert rise <= 0.01 + 1.0 * (0.01 + sc.DECK_LATE_HOLD + sc.DECK_STALE_DECAY / 2) + 0.005
+    assert rise <= 0.01 + 1.0 * (0.01 + deck.DECK_LATE_HOLD + deck.DECK_STALE_DECAY / 2) + 0.005
     z2 = c.odom()[0][2]
     c.step(58 * 400)  # 60 s in all
     assert abs(c.odom()[0][2] - z2) < 0.01 and speed(c) < 0.01
@@ -70,7 +71,7 @@ def test_rolling_deck_whose_poses_stop_does_not_become_a_wall(vehicle):
     tilt = math.degrees(math.acos(n_up[2]))
     # at most the last roll rate for one interval, the late hold and half the decay time beyond
     # 10 deg
-    hold = 0.05 + sc.DECK_LATE_HOLD + sc.DECK_STALE_DECAY / 2
+    hold = 0.05 + deck.DECK_LATE_HOLD + deck.DECK_STALE_DECAY / 2
     assert tilt < 10 + math.degrees(amp * 2 * math.pi * f) * hold + 0.5
     assert speed(c) < 0.02 and not c.diverged and c.counters.deck_stale == 1
 

@@ -1,0 +1,186 @@
+"""The one stepper of the aircraft: N vehicles' rows of X, U, E and OUT advanced by the
+compiled RK4 of the 6-DOF equations of motion (model.dynamics.step_batch), with what every
+caller needs around it -- SimCore (N = 1, sim_node's engine), landing.fly_batch (N landings
+in lock-step) and demo.fly (N = 1):
+
+* the actuators: each step moves U toward the command at most ``controls.rate_limit`` x dt
+  per control, then clamps it to ``controls.limits``; once U no longer moves, ``step`` takes
+  its k fixed steps in one compiled call (the command is reached), else one step;
+* divergence, per vehicle: a non-finite state or loads, or a physically absurd one (speed
+  beyond ABSURD_SPEED_FACTOR x envelope.speed_max, body rate beyond ABSURD_RATE_FACTOR x
+  envelope.rate_max); a non-finite row is put back to its last finite state (its total force
+  and moment zeroed): nothing non-finite stays in X;
+* the environment rows: the wind at each vehicle from its wind source, and the finite flight
+  deck (``FlightDeck``): over it the ground is the deck plane, beyond its edges the sea.
+
+Pure model code: no ROS here.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model import dynamics as dyn
+from ..model import ground as gnd
+from ..model.frames import quat_to_dcm_batch
+from ..model.slots import ENV, OUT, STATE
+
+ABSURD_SPEED_FACTOR = 5.0  # x envelope.speed_max (40 m/s -> 200 m/s)
+ABSURD_RATE_FACTOR = 16.0  # x envelope.rate_max (6 rad/s -> 96 rad/s)
+
+_POS, _VEL, _QUAT, _RATES = (STATE.slice(g) for g in ("position", "velocity", "quat", "rates"))
+_FS = slice(OUT.slice("total_force").start, OUT.slice("total_moment").stop)
+_WIND, _GROUND = ENV.slice("wind"), ENV.slice("ground")
+
+
+@dataclass(frozen=True)
+class FlightDeck:
+    """A flight deck of finite size: its edges in the deck frame (FRD, x forward along the
+    deck, y to starboard) from the deck's point (the landing spot) -- ``aft`` and ``fore``
+    along x, ``half_width`` either side of the centreline through the point (m; inf: no edge
+    on that side) -- and the flat sea at ENU height ``sea_height`` beyond them."""
+
+    aft: float = math.inf
+    fore: float = math.inf
+    half_width: float = math.inf
+    sea_height: float = 0.0
+
+    @classmethod
+    def from_extent(cls, extent, sea_height=0.0):
+        """(aft, fore, half width) >= 0 m, each 0 or inf for no edge; None (or no edge at
+        all): None, the deck plane unbounded."""
+        if extent is None:
+            return None
+        ext = [float(a) for a in extent]
+        if len(ext) != 3 or not all(a >= 0.0 for a in ext):  # (NaN fails too)
+            raise ValueError(
+                f"'deck_extent' must be (aft, fore, half width) >= 0 m, got {extent!r}"
+            )
+        ext = [a if a > 0.0 else math.inf for a in ext]
+        if all(math.isinf(a) for a in ext):
+            return None
+        return cls(*ext, sea_height=float(sea_height))
+
+    @classmethod
+    def of_ship(cls, ship, sea_height=0.0):
+        """A ship's flight deck (world.ship: deck.aft_edge, deck.width of its config) about
+        its landing spot (spot_lever, on the centreline): no forward edge (the hangar's
+        face is not one)."""
+        cfg = ship.config
+        aft = float(ship.spot_lever[0]) - float(cfg["deck.aft_edge"])
+        return cls(aft, math.inf, 0.5 * float(cfg["deck.width"]), float(sea_height))
+
+    @property
+    def extent(self):
+        return (self.aft, self.fore, self.half_width)
+
+    @property
+    def sea(self):
+        """The sea surface beyond the edges as the slots.GROUND plane (NED)."""
+        return gnd.flat(self.sea_height)
+
+    def over(self, position_ned, point_ned, deck_C):
+        """Which of N c.g. positions (N, 3) are over the deck whose point (N, 3) and deck
+        FRD -> NED matrix (N, 3, 3) are given: the position in the deck frame within the
+        edges."""
+        r = np.einsum("nji,nj->ni", deck_C, np.asarray(position_ned) - point_ned)
+        along = (-self.aft <= r[:, 0]) & (r[:, 0] <= self.fore)
+        return along & (np.abs(r[:, 1]) <= self.half_width)
+
+    def ground(self, over, plane):
+        """The ground rows (N, GROUND.N): the deck plane where ``over``, the sea elsewhere."""
+        return np.where(np.asarray(over)[:, None], plane, self.sea)
+
+
+def sample_wind(E, X, t, winds):
+    """The wind rows of E at time t: each vehicle's source (world.wind: ``velocity(t,
+    position_ned, velocity_ned)``) at its position and inertial velocity."""
+    Cb = quat_to_dcm_batch(X[:, _QUAT])  # body -> NED
+    for j, w in enumerate(winds):
+        E[j, _WIND] = w.velocity(t, X[j, _POS], Cb[j] @ X[j, _VEL])
+
+
+@dataclass
+class Health:
+    """Per vehicle after a step: all finite, speed |v| (m/s), body rate |omega| (rad/s), and
+    diverged (non-finite or absurd)."""
+
+    finite: np.ndarray
+    speed: np.ndarray
+    rate: np.ndarray
+    diverged: np.ndarray
+
+
+class Engine:
+    """The stepper of one vehicle type at a fixed step ``dt``: ``step`` advances N rows in
+    place (X (N, STATE.N), U (N, 4) the actuator positions, E (N, ENV.N), OUT (N, OUT.N))."""
+
+    def __init__(self, vehicle, dt, P=None):
+        v = vehicle.params.values
+        self.P = np.asarray(vehicle.P if P is None else P, dtype=float)
+        self.dt = float(dt)
+        rate = np.asarray(v["controls.rate_limit"], dtype=float)
+        self.du_lo, self.du_hi = -rate * self.dt, rate * self.dt
+        lim = vehicle.params.control_limits
+        self.u_lo, self.u_hi = lim[:, 0], lim[:, 1]
+        self.speed_max, self.rate_max = v["envelope.speed_max"], v["envelope.rate_max"]
+        self.speed_absurd = ABSURD_SPEED_FACTOR * self.speed_max
+        self.rate_absurd = ABSURD_RATE_FACTOR * self.rate_max
+
+    def actuate(self, U, U_cmd):
+        """One step of the actuators, in place: toward the command at the rate limits, then
+        clamped to the control limits.  Returns True if any moved."""
+        if U.tobytes() == U_cmd.tobytes():  # the command is reached (cheaper than array_equal)
+            return False
+        new = np.clip(U + np.clip(U_cmd - U, self.du_lo, self.du_hi), self.u_lo, self.u_hi)
+        moved = new.tobytes() != U.tobytes()
+        U[...] = new
+        return moved
+
+    def step(self, X, U, U_cmd, E, OUT, k=1):
+        """Advance the rows: one step while the actuators move toward U_cmd, else k steps in
+        one compiled call.  Returns (steps taken, Health); non-finite rows are put back to
+        their state before the step."""
+        n = 1 if self.actuate(U, U_cmd) else int(k)
+        X_good = X.copy()
+        dyn.step_batch(X, U, E, self.P, self.dt, n, OUT)
+        return n, self.check(X, OUT, X_good)
+
+    def check(self, X, OUT, X_good=None):
+        """Health of the rows (dynamics.state_check's figures, vectorised); with X_good the
+        non-finite rows are restored from it."""
+        finite = np.all(np.isfinite(X), axis=1) & np.all(np.isfinite(OUT[:, _FS]), axis=1)
+        u, v, w = X[:, _VEL].T
+        p, q, r = X[:, _RATES].T
+        with np.errstate(invalid="ignore"):
+            speed = np.sqrt(u * u + v * v + w * w)
+            rate = np.sqrt(p * p + q * q + r * r)
+            absurd = (speed > self.speed_absurd) | (rate > self.rate_absurd)
+        if X_good is not None and not np.all(finite):
+            bad = ~finite
+            X[bad] = X_good[bad]
+            OUT[bad, _FS] = 0.0
+        return Health(finite, speed, rate, ~finite | absurd)
+
+    def reason(self, health, i=0):
+        """The text of vehicle i's divergence ('' if none)."""
+        if not health.finite[i]:
+            return "non-finite state"
+        if health.speed[i] > self.speed_absurd:
+            return (
+                f"speed {health.speed[i]:.1f} m/s: physically absurd "
+                f"(> {ABSURD_SPEED_FACTOR:g} x envelope.speed_max)"
+            )
+        if health.rate[i] > self.rate_absurd:
+            return (
+                f"body rate {health.rate[i]:.1f} rad/s: physically absurd "
+                f"(> {ABSURD_RATE_FACTOR:g} x envelope.rate_max)"
+            )
+        return ""
+
+    def beyond_envelope(self, health):
+        """Per vehicle: beyond the flight envelope (speed_max, rate_max): a diagnostic."""
+        return (health.speed > self.speed_max) | (health.rate > self.rate_max)
