@@ -305,13 +305,13 @@ SLOPE_RATIO = 0.5  # paper, Fig. 10b-c: "an important slope reduction" read as o
 
 def slope_ratios(params):
     """Shrouded over free d(X_T)/dtheta and d(M_T)/dtheta at V = 0, h/R 1 and 2."""
-    from shroudfan_sim.analysis.conformance import _pitch_slopes
+    from shroudfan_sim.analysis.conformance import pitch_slopes
 
     sh, fr = Vehicle(params), Vehicle(params, shrouded=False)
     c = trim.hover(sh).collective
     out = []
     for h in (1.0, 2.0):
-        a, b = _pitch_slopes(sh, h, c), _pitch_slopes(fr, h, c)
+        a, b = pitch_slopes(sh, h, c), pitch_slopes(fr, h, c)
         out += [a[0] / b[0], a[1] / b[1]]
     return np.array(out)
 

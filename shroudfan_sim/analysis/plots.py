@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 
-def _plt():
+def pyplot():
     try:
         import matplotlib
 
@@ -26,7 +26,7 @@ def _label(key):
 
 def trim_figure(speeds, trims_by_hr, path):
     """Fig. 11: hull CL and CD, hull moment, the four controls, pitch, power and k vs V."""
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(4, 2, figsize=(11, 13), sharex=True)
     panels = [
         ("(a) hull lift and drag coefficients", lambda t: (t.hull_CL, t.hull_CD), ("C_L", "C_D")),
@@ -115,7 +115,7 @@ def _root_locus_fig(rl_by_hr):
     conjugate twin in its partner's), a square where the sweep starts and a dot where it
     ends, and named in a legend beside the panel by its mode names and the speeds (m/s) over
     which each holds - no labels inside the plot, where the real-axis branches crowd."""
-    plt = _plt()
+    plt = pyplot()
     n = len(rl_by_hr)
     cols = 2 if n > 1 else 1
     rows = int(math.ceil(n / cols))
@@ -167,7 +167,7 @@ def _root_locus_fig(rl_by_hr):
 
 def root_locus_figure(rl_by_hr, path):
     """Fig. 13: root loci along the speed sweep, one panel per h/R, modes named in legends."""
-    plt = _plt()
+    plt = pyplot()
     fig = _root_locus_fig(rl_by_hr)
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -179,7 +179,7 @@ def identification_figure(table, fit, out_dir):
 
     from .identify import COEFFS, model_coefficients
 
-    plt = _plt()
+    plt = pyplot()
     os.makedirs(out_dir, exist_ok=True)
     C = model_coefficients(fit.params.P, table.cond)
     cols = list(table.data)
@@ -202,7 +202,7 @@ def landing_figure(history, report, path, title=""):
     """One deck landing: height over the deck (c.g. and lowest foot) with the spot's heave,
     the sink rate and the speed along the deck relative to the deck, the attitude relative to
     the deck and the gear load, through the touchdown (marked)."""
-    plt = _plt()
+    plt = pyplot()
     h = history
     t = np.asarray(h["t"])
     fig, ax = plt.subplots(4, 1, figsize=(9, 11), sharex=True)

@@ -130,10 +130,10 @@ def run(out_dir, vehicle=None, plots=True):
     res["hull_vs_vortex_ring"] = {"pitch_deg": PITCH_DEG.tolist(), "by_h_over_r": ring}
     # 6. dynamic ground effect of the rotors (Fig. 10e): thrust increment vs sink rate, the
     #    model's point-source image against the distributed actuator disk and its image
-    res["rotor_dynamic_ground_effect"] = _dynamic_ge(veh)
+    res["rotor_dynamic_ground_effect"] = dynamic_ground_effect(veh)
     # 7. the model's sink-rate derivative of the hull C_z at alpha = 90 deg vs k (Fig. 7e);
     #    no independent reference is built for it
-    res["hull_dCz_dgamma"] = _dcz_dgamma(veh)
+    res["hull_dCz_dgamma"] = dcz_dgamma(veh)
     with open(os.path.join(out_dir, "validation.json"), "w") as f:
         json.dump(jsonable(res), f, indent=1)
     with open(os.path.join(out_dir, "validation.md"), "w") as f:
@@ -143,7 +143,7 @@ def run(out_dir, vehicle=None, plots=True):
     return res
 
 
-def _dynamic_ge(veh):
+def dynamic_ground_effect(veh):
     R = veh.params.R
     c0 = trim.hover(veh).collective
     out = {}
@@ -175,7 +175,7 @@ def _dynamic_ge(veh):
     return out
 
 
-def _dcz_dgamma(veh):
+def dcz_dgamma(veh):
     ks = np.linspace(0.1, 3.0, 30)
     S = veh.P[PI.S]
     out = {"k": ks.tolist()}
@@ -255,9 +255,9 @@ def markdown(res):
 
 
 def _plots(res, out_dir):
-    from .plots import _plt
+    from .plots import pyplot
 
-    plt = _plt()
+    plt = pyplot()
     e = res["rotor_ground_effect"]
     _line_plot(
         plt,

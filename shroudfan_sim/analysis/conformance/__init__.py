@@ -1,0 +1,46 @@
+"""Conformance of the model to the paper's stated results (`shroudfan-sim conformance`).
+
+One entry per stated result of de Divitiis, *Performance and stability analysis of a
+shrouded-fan UAV* (the text of its sections "Validation of the Models" and "Results and
+Discussion", Figs. 7-13), plus the physical checks of issue 9 (ground-effect smoothness,
+stall, hover derivatives, energy and momentum).  Each entry gives the statement (quoted or
+paraphrased) with its location, the quantity, how the model computes it, the model's number
+and a verdict: ``holds`` or ``departs``, with the reason.  The criteria are written down
+in each check (the paper gives figures, not tables, so "about 8 m/s" is read as 6-10 m/s,
+"about 100 N m" as +-20 %, and so on: the tolerance is part of the entry).
+
+The test suite (test/test_conformance.py) turns every holding entry into a test and lists
+the departing ones, so a regression, or a departure that starts to hold, fails CI.
+"""
+
+from . import fig7, fig8_9, fig10, fig11, fig12, fig13, physics  # noqa: F401 - register, in order
+from .registry import (
+    CHECKS,
+    HEIGHTS,
+    R50_OVERRIDE,
+    SPEEDS,
+    Context,
+    Entry,
+    check,
+    pitch_slopes,
+    run,
+)
+from .report import NOTES, markdown, plots, summary, summary_dict, to_json
+
+__all__ = [
+    "CHECKS",
+    "HEIGHTS",
+    "NOTES",
+    "R50_OVERRIDE",
+    "SPEEDS",
+    "Context",
+    "Entry",
+    "check",
+    "markdown",
+    "pitch_slopes",
+    "plots",
+    "run",
+    "summary",
+    "summary_dict",
+    "to_json",
+]
