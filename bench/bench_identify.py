@@ -1,4 +1,4 @@
-"""Time and peak memory of ``shroudfan-sim identify`` on a large table (issue 13, item 10).
+"""Time and peak memory of ``shroudfan-sim identify`` on a large table.
 
     .venv/bin/python bench/bench_identify.py [--rows 200000] [--src DIR] [--keep DIR]
 

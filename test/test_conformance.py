@@ -1,4 +1,4 @@
-"""Conformance to the paper's stated results (shroudfan_sim/analysis/conformance.py) as tests.
+"""Conformance to the paper's stated results (shroudfan_sim/analysis/conformance/) as tests.
 
 Every statement of the conformance report is one test.  Those that hold must keep holding
 (a regression fails CI).  Those that depart are listed in DEPARTS with the reason and run as
@@ -38,13 +38,13 @@ DEPARTS = {
     "fig13a_ps_minimum": "P.S. keeps falling to 35 m/s",
     "fig13_lo_stable_ground": "at h/R = 1 the lateral oscillation is unstable above 8 m/s",
     "fig13_phugoid_margin": "the phugoid is still unstable at h/R = 1, V = 5 m/s",
-    "issue_smooth_pitch_moment": "the rotor pitch-moment slope is smooth but not monotone below "
+    "physics_smooth_pitch_moment": "the rotor pitch-moment slope is smooth but not monotone below "
     "h/R 0.65 (image saturation)",
-    "issue_shrouded_ground_bounded": "the shrouded rotors' own T/T_inf reaches 1.74 at h/R = 0.5 "
-    "(the image factor the paper's 10 % ground-effect power cut asks for)",
-    "issue_no_stall_trims": "the h/R = 0.5 hover trim has sections past Cl_max (now modelled "
+    "physics_shrouded_ground_bounded": "the shrouded rotors' own T/T_inf reaches 1.74 at "
+    "h/R = 0.5 (the image factor the paper's 10 % ground-effect power cut asks for)",
+    "physics_no_stall_trims": "the h/R = 0.5 hover trim has sections past Cl_max (now modelled "
     "post-stall, not linear)",
-    "issue_momentum_drag": "the momentum drag of the through-flow is off by default "
+    "physics_momentum_drag": "the momentum drag of the through-flow is off by default "
     "(hull.momentum_drag = 0: X_u -0.0095 against -0.24 1/s; on, even refitted as a whole, it "
     "holds one statement fewer)",
 }

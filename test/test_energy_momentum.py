@@ -1,4 +1,4 @@
-"""Energy and momentum of the through-flow (issue 9 item 2): the momentum (ram) drag
+"""Energy and momentum of the through-flow: the momentum (ram) drag
 hull.momentum_drag and the duct lift's induced power hull.duct_lift_power, each a factor
 (0 = the paper's literal form, 1 = as derived; docs/conformance.md)."""
 

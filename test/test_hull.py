@@ -139,7 +139,7 @@ def test_static_hull_lift_and_continuity_at_hover(params):
 
 
 def test_hover_heave_damping_continuous_with_forward_flight(vehicle):
-    """Issue 9: the paper's F_1 Z_1 sin(alpha) is w_D w in dimensional form and needs no
+    """The paper's F_1 Z_1 sin(alpha) is w_D w in dimensional form and needs no
     regularisation; Z_w at V = 0 equals Z_w at 0.5 and 1 m/s and does not depend on the
     difference step."""
     from shroudfan_sim.model import stability, trim

@@ -247,7 +247,7 @@ def test_identified_envelope_is_flagged(params):
     assert "outside_identified_envelope" not in narrow.loads(x, [0, 0, 0.25, 0], E)["flags"]
 
 
-# --- issue 13, item 10: hostile tables, large tables ------------------------------------------
+# --- hostile tables, large tables -------------------------------------------------------------
 
 H = ",".join(idf.REQUIRED)
 

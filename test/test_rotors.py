@@ -211,7 +211,7 @@ def test_regime_solver_everywhere(vehicle):
 
 
 def test_axial_descent_working_states_flagged(vehicle):
-    """Issue 9 item 11: past the vortex-ring band of axial descent (Leishman 2006 ch. 2:
+    """Past the vortex-ring band of axial descent (Leishman 2006 ch. 2:
     turbulent wake from 1.8 v_h, windmill brake beyond 2 v_h) the state is flagged, not left on
     the normal-state branch unmarked; the bands are exclusive and need little edgewise speed."""
     P = vehicle.P
@@ -330,7 +330,7 @@ def test_post_stall_lift_saturates_and_drag_rises(params):
 
 
 def test_thrust_smooth_through_the_old_image_cap(vehicle, free_vehicle):
-    """Issue 9: the hard cap of the image strength (0.9) put slope jumps in thrust vs height
+    """The hard cap of the image strength (0.9) put slope jumps in thrust vs height
     at h/R 0.418 (shrouded), 0.600 (lower rotor), 0.341 (free); the smooth saturation has
     none: fine sampling every 0.002 through them."""
     hs = np.arange(0.30, 0.70, 0.002)

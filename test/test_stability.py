@@ -137,7 +137,7 @@ def test_root_locus_names_along_a_sweep(vehicle):
 
 
 def test_hover_subsidences_both_named(vehicle, trims):
-    """Issue 9 item 11: at hover the pitch and roll subsidences coalesce (axial symmetry, a
+    """At hover the pitch and roll subsidences coalesce (axial symmetry, a
     nearly-real pair); both are named, on the rotated basis of their plane (one purely
     longitudinal, one purely lateral vector)."""
     _, ms = S.modes(vehicle, trims["hover"])
@@ -164,7 +164,7 @@ def test_degenerate_real_plane_is_split_by_shares():
 
 
 def test_root_locus_figure_labels_do_not_overlap():
-    """Issue 9 item 11 (Fig. 13 labels overlapped): every branch is named once, in a legend
+    """Fig. 13's labels no longer overlap: every branch is named once, in a legend
     beside the panel, and no two texts of the figure overlap."""
     pytest.importorskip("matplotlib")
     from shroudfan_sim.analysis import plots

@@ -1,4 +1,4 @@
-"""tools/tune_vehicle.py's whole-set fit (issue 9 item 4): its parameter mapping and search
+"""tools/tune_vehicle.py's whole-set fit: its parameter mapping and search
 steps on the real vehicle file (the search itself, a few minutes on a cluster, is a tool
 run, not a test)."""
 

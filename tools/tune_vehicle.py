@@ -44,17 +44,17 @@ Targets, in the order they are fitted (each stage uses the values of the stages 
     part of -0.005 1/s over V = 0, 5, 10 m/s at h/R = 0.5 (the margin saturates near -0.02
     for larger r, so the smallest r that stabilises is taken).
 
-Whole-set fit (``--whole-set``, issue 9 item 4): the stages above fit each free parameter
-to its own target; the whole set then moves the parameters that the paper's statements
-(rather than a physical reference) set -- hull.X1, X2, M1, M2, the ground pitch stiffness
-r, rotor_ground.shroud_image_factor and shroud.image_inplane_factor -- against every entry
-of the conformance report at once (shroudfan_sim/analysis/conformance.py): a pattern search that
+Whole-set fit (``--whole-set``): the stages above fit each free parameter to its own
+target; the whole set then moves the parameters that the paper's statements (rather than a
+physical reference) set -- hull.X1, X2, M1, M2, the ground pitch stiffness r,
+rotor_ground.shroud_image_factor and shroud.image_inplane_factor -- against every entry of
+the conformance report at once (shroudfan_sim/analysis/conformance/): a pattern search that
 maximises the number of holding entries (ties: the smaller staged-target residual), each
 round evaluating the 2 n neighbours on a Dask cluster (embedded LocalCluster, or
---scheduler).  Kept out of it, as the issue asks: the Cheeseman-Bennett fit of the free
-rotor (stage 2), the 25 % static shroud gain (stage 1) and the physical references (stages
-1b, 3, 7).  ``--terms M,D`` sets hull.momentum_drag and hull.duct_lift_power for the run
-(default: the file's values).
+--scheduler).  Kept out of it: the Cheeseman-Bennett fit of the free rotor (stage 2), the
+25 % static shroud gain (stage 1) and the physical references (stages 1b, 3, 7).
+``--terms M,D`` sets hull.momentum_drag and hull.duct_lift_power for the run (default: the
+file's values).
 At the end it prints, for each parameter moved one step either way from the point found,
 the entries that start and stop holding (which statements pull against which), and with
 --write it writes the point if it holds more entries than the file's values.
@@ -328,7 +328,7 @@ def tune_image_inplane(params):
     return k, slope_ratios(params.with_overrides({"shroud.image_inplane_factor": k}))
 
 
-# --- whole-set fit (issue 9 item 4) ------------------------------------------------------
+# --- whole-set fit ----------------------------------------------------------------------
 # (name, relative step, bounds): the parameters the paper's statements set
 WHOLE = [
     ("hull.X1", 0.25, (-5.0, 5.0)),

@@ -2,12 +2,13 @@
 
 One entry per stated result of de Divitiis, *Performance and stability analysis of a
 shrouded-fan UAV* (the text of its sections "Validation of the Models" and "Results and
-Discussion", Figs. 7-13), plus the physical checks of issue 9 (ground-effect smoothness,
-stall, hover derivatives, energy and momentum).  Each entry gives the statement (quoted or
-paraphrased) with its location, the quantity, how the model computes it, the model's number
-and a verdict: ``holds`` or ``departs``, with the reason.  The criteria are written down
-in each check (the paper gives figures, not tables, so "about 8 m/s" is read as 6-10 m/s,
-"about 100 N m" as +-20 %, and so on: the tolerance is part of the entry).
+Discussion", Figs. 7-13), plus physical checks that are not paper statements (source
+"physics": ground-effect smoothness, stall, hover derivatives, energy and momentum).  Each
+entry gives the statement (quoted or paraphrased) with its location, the quantity, how the
+model computes it, the model's number and a verdict: ``holds`` or ``departs``, with the
+reason.  The criteria are written down in each check (the paper gives figures, not tables,
+so "about 8 m/s" is read as 6-10 m/s, "about 100 N m" as +-20 %, and so on: the tolerance
+is part of the entry).
 
 The test suite (test/test_conformance.py) turns every holding entry into a test and lists
 the departing ones, so a regression, or a departure that starts to hold, fails CI.

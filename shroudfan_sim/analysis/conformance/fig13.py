@@ -45,7 +45,7 @@ def _fig13a(ctx):
 
 @check(
     "fig13a_hover_modes_named",
-    "Results, Fig. 13a; issue 9 item 11",
+    "Results, Fig. 13a",
     "at hover the conical mode (Ph and L.O. degenerate), R.S., P.S., Sp and Hv are all found",
     "names of the hover modes out of ground effect",
     "stability.modes at V = 0; holds if conical, R.S., P.S. and Hv are named",

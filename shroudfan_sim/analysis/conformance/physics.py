@@ -1,4 +1,4 @@
-"""Conformance checks: the physics near the ground (not paper statements)."""
+"""Conformance checks: the physics near the ground, not paper statements (source "physics")."""
 
 from __future__ import annotations
 
@@ -27,15 +27,15 @@ def fine_sweep(ctx):
 
 
 @check(
-    "issue_smooth_thrust",
-    "issue 9 item 1",
+    "physics_smooth_thrust",
+    "Physics, ground-effect smoothness",
     "thrust and its height derivative continuous from out of ground effect to touchdown "
     "(no slope jump where the image strength saturates: h/R 0.418 shrouded, 0.600 lower "
     "rotor, 0.341 free)",
     "largest relative slope jump of the rotor thrust (system, upper, lower) vs h/R, "
     "sampled every 0.002 over 0.30-1.0 at the hover collective",
     "holds if below 0.05 (a smooth curve gives O(dh), a kink O(1))",
-    source="issue 9",
+    source="physics",
 )
 def _smooth(ctx):
     hs, _, rows = fine_sweep(ctx)
@@ -51,13 +51,13 @@ def _smooth(ctx):
 
 
 @check(
-    "issue_smooth_pitch_moment",
-    "issue 9 item 1",
+    "physics_smooth_pitch_moment",
+    "Physics, ground-effect smoothness",
     "pitch-moment slope of the rotors monotone in h/R (not -81 -> -45 N m/rad from h/R "
     "0.75 to 0.5)",
     "d(rotor M)/d(theta) at V = 0 over h/R 0.3-1 (0.05 steps), shrouded",
     "holds if negative and its magnitude grows monotonically as h/R decreases",
-    source="issue 9",
+    source="physics",
 )
 def _smooth_m(ctx):
     c = hover_collective(ctx)
@@ -82,8 +82,8 @@ def _ratio_equal_power(ctx):
 
 
 @check(
-    "issue_shrouded_ground_bounded",
-    "issue 9 item 2",
+    "physics_shrouded_ground_bounded",
+    "Physics, bounded ground effect",
     "the shrouded ground effect is physically bounded: a ducted fan's blades gain thrust "
     "near the ground while its duct loses it, the total rising by a few per cent at "
     "h = 0.8 D (Zhao, Tian & Wan, Aerospace 9:572, 2022; Zhou et al., Engineering, 2025); "
@@ -91,7 +91,7 @@ def _ratio_equal_power(ctx):
     "rotor T/T_inf at equal power, h/R 0.5, 1, 2, shrouded and free",
     "trim.thrust_ratio_equal_power; holds if the shrouded ratio is at most 1.05 x "
     "Cheeseman-Bennett at every h/R",
-    source="issue 9",
+    source="physics",
 )
 def _bounded(ctx):
     t = _ratio_equal_power(ctx)
@@ -110,13 +110,13 @@ def _bounded(ctx):
 
 
 @check(
-    "issue_no_stall_trims",
-    "issue 9 item 2",
+    "physics_no_stall_trims",
+    "Physics, blade stall",
     "no trim relies on linear lift past stall: the hover trims at h/R 0.5-1 are not "
     "flagged blade_stall",
     "largest blade-section incidence and the blade_stall flag at the hover trims",
     "trim.trim at V = 0; holds if no flag",
-    source="issue 9",
+    source="physics",
 )
 def _stall(ctx):
     val, ok = {}, True
@@ -148,15 +148,15 @@ def _zw_step(ctx, step):
 
 
 @check(
-    "issue_hover_heave_damping",
-    "issue 9 item 4",
+    "physics_hover_heave_damping",
+    "Physics, hover derivatives",
     "heave damping Z_w well defined at hover: continuous with V = 0.5 and 1 m/s and "
     "independent of the difference step",
     "Z_w (1/s) at V = 0, 0.5, 1 m/s (level trims, out of ground effect), and at V = 0 with "
     "steps 0.01 and 0.3 m/s",
     "stability.linearise and central differences; holds if Z_w(0) is within 10 % of "
     "Z_w(0.5) and Z_w(1) and the two steps agree to 5 %",
-    source="issue 9",
+    source="physics",
 )
 def _zw(ctx):
     z = [_hover_lin(ctx, v)[1] for v in (0.0, 0.5, 1.0)]
@@ -170,14 +170,14 @@ def _zw(ctx):
 
 
 @check(
-    "issue_figure_of_merit",
-    "issue 9 item 9",
+    "physics_figure_of_merit",
+    "Physics, energy and momentum",
     "energy: the hull lift is paid for in power; against an ideal ducted fan with the "
     "model's own rotor/hull thrust split the figure of merit stays below 1",
     "FM = P_ideal / P_shaft at the hover trim out of ground effect, P_ideal = T^1.5 / "
     "sqrt(4 sigma rho A) with sigma = T / (2 T_rotor) (ideal ducted fan)",
     "trim.hover; holds if FM < 1",
-    source="issue 9",
+    source="physics",
 )
 def _fm(ctx):
     hv = trim.hover(ctx.veh)
@@ -200,13 +200,13 @@ def _fm(ctx):
 
 
 @check(
-    "issue_momentum_drag",
-    "issue 9 item 9",
+    "physics_momentum_drag",
+    "Physics, energy and momentum",
     "the through-flow's momentum (ram) drag: X_u at hover of the order of -mdot/m, mdot the "
     "mass flow through the fan",
     "X_u (1/s) at hover out of ground effect, against -rho A w_D / m",
     "stability.linearise; holds if X_u <= -0.5 mdot/m",
-    source="issue 9",
+    source="physics",
 )
 def _xu(ctx):
     t, _, xu = _hover_lin(ctx, 0.0)
@@ -222,12 +222,12 @@ def _xu(ctx):
 
 
 @check(
-    "issue_low_height_consistent",
-    "issue 9 item 11",
+    "physics_low_height_consistent",
+    "Physics, limits of the rotor model",
     "below the ground-effect envelope (h/R 0.25) the rotor and the hull are treated alike",
     "rotor thrust and hull lift at h/R 0.20 against 0.25, hover collective",
     "holds if both change or both are held",
-    source="issue 9",
+    source="physics",
 )
 def _lowh(ctx):
     c = hover_collective(ctx)
@@ -244,12 +244,12 @@ def _lowh(ctx):
 
 
 @check(
-    "issue_axial_descent_flag",
-    "issue 9 item 11",
+    "physics_axial_descent_flag",
+    "Physics, limits of the rotor model",
     "axial descent faster than 2 v_h (windmill brake state) is flagged",
     "flags at an axial descent of 2.5 v_h, hover collective",
     "holds if outside_normal_working_state, vortex_ring_state or windmill_brake_state is set",
-    source="issue 9",
+    source="physics",
 )
 def _descent(ctx):
     c = hover_collective(ctx)

@@ -23,14 +23,14 @@ R50_OVERRIDE = "r50_rotor.yaml"  # config/ override: the Yamaha R-50 rotor (Figs
 @dataclass
 class Entry:
     id: str
-    where: str  # location in the paper (or "issue 9")
+    where: str  # location in the paper (or "Physics, <topic>")
     statement: str  # quoted or paraphrased
     quantity: str
     method: str  # how the model computes it
     value: dict = field(default_factory=dict)  # the model's numbers
     holds: bool = False
     reason: str = ""
-    source: str = "paper"  # "paper" or "issue 9" (a physical check, not a paper statement)
+    source: str = "paper"  # "paper" or "physics" (a physical check, not a paper statement)
 
     @property
     def verdict(self):

@@ -20,11 +20,11 @@ def summary(entries):
 
 
 NOTES = """
-## Changes of issue 9 and their trade-offs
+## Changes since the earlier report (docs/conformance_before.json) and their trade-offs
 
 * **Image strength**: the hard cap at 0.9 is replaced by a smooth saturation above the knee
   0.5 (rotor_ground.image_saturation): thrust and moments have no slope jump down to
-  touchdown (`issue_smooth_thrust` holds; jumps were 0.53-0.69 of the slope at h/R 0.418,
+  touchdown (`physics_smooth_thrust` holds; jumps were 0.53-0.69 of the slope at h/R 0.418,
   0.342), the Cheeseman-Bennett fit of the free rotor is untouched (max error 2e-4).  The
   rotor no longer freezes below h/R 0.25 (flagged; the image is bounded).
 * **Post-stall sections** (rotor.lift_linear_limit, lift_saturation_width, post_stall_drag):
@@ -46,7 +46,7 @@ NOTES = """
   paid, an 8 % reduction), the shrouded rotors' own T/T_inf at equal power is 1.74 at
   h/R = 0.5 (1.99 before the whole-set fit) and the h/R = 0.5 hover still needs sections
   past Cl_max.  Factor 1 (the image-source of the through-flow, bounded by
-  Cheeseman-Bennett) keeps `issue_shrouded_ground_bounded` and `issue_no_stall_trims` but
+  Cheeseman-Bennett) keeps `physics_shrouded_ground_bounded` and `physics_no_stall_trims` but
   loses five paper statements (`fig11h_power_h1` 1.03 instead of 0.90, `fig10_czt_increment`,
   `fig13d_all_stable_h05`, `fig13_ground_real_part`, `fig13_heave_oscillatory`: the hull's
   Wyatt suckdown then dominates and heave diverges at h/R 0.5).  With the model's suckdown,
@@ -54,8 +54,8 @@ NOTES = """
   Engineering 2025; blade thrust up, duct thrust down, as Zhao, Tian & Wan, Aerospace 9:572,
   2022) needs a factor of about 2.7, so the paper's figure was kept: the pull is between the
   hull suckdown correlation (Wyatt, tuned h/R 1-4, extrapolated below) and a bounded rotor
-  image, and is left open (issue 9 item 1).
-* **Energy and momentum** (item 2; two factors in config/vehicle.yaml, 0 = the paper's
+  image, and is left open.
+* **Energy and momentum** (two factors in config/vehicle.yaml, 0 = the paper's
   literal form, 1 = as derived).  At the hover trim out of ground effect, with the file's
   other values (X_u, Z_w from stability.linearise):
 
@@ -74,7 +74,7 @@ NOTES = """
   X1 0.159).  Even
   refitted as a whole it holds one entry fewer than without: it makes two of the paper's
   Fig. 13a statements hold that nothing else does (`fig13a_phugoid_real_axis`, the phugoid
-  on the real axis at 8-10 m/s, and `fig13a_ps_minimum`) and `issue_momentum_drag`, and
+  on the real axis at 8-10 m/s, and `fig13a_ps_minimum`) and `physics_momentum_drag`, and
   loses `fig11b_moment_20` (the trims pitch further nose-down and the hull moment at 20 m/s
   falls to 36-74 N m), and at h/R = 0.5 `fig13_ground_real_part` and
   `fig13d_all_stable_h05` (no level trim at 5-10 m/s: the attitude the ram drag asks for
@@ -94,17 +94,17 @@ NOTES = """
   thrust, minor torque change" is, in this model's structure, exactly the free lift.
   Refitted as a whole (shroud_image_factor 2.61 -> 2.91, X1 0.159 -> 0.151) it holds as many
   entries as the paper's form, one of the paper's fewer (`fig8_torque_minor` for
-  `issue_figure_of_merit`): **on by default** -- an energy balance that makes 160 N of lift
+  `physics_figure_of_merit`): **on by default** -- an energy balance that makes 160 N of lift
   for nothing (FM 1.02 > 1) is a physical error, the torque statement is the paper's
   consequence of it, and the paper's form stays selectable (0).
-* **Whole-set fit** (item 4; `python tools/tune_vehicle.py --whole-set --terms M,D
+* **Whole-set fit** (`python tools/tune_vehicle.py --whole-set --terms M,D
   [--write]`).  The stages fit each parameter to its own target; the whole set then moves
   the seven parameters the paper's statements (not a physical reference) set -- hull X1,
   X2, M1, M2, the ground pitch stiffness r, rotor_ground.shroud_image_factor,
   shroud.image_inplane_factor -- against every entry at once: a pattern search maximising
   the entries that hold (ties: the staged targets' residual), the 14 neighbours of each
   round evaluated on a Dask cluster (embedded LocalCluster; 8 rounds, about 7 minutes on
-  2 cores).  Kept out, as the issue asks: the Cheeseman-Bennett fit, the 25 % static gain,
+  2 cores).  Kept out: the Cheeseman-Bennett fit, the 25 % static gain,
   and the physical references (climb fade, Wyatt suckdown, dynamic ground effect).
   Found by the first run: a point holding 36 of 51 (hull.M2 0.216 -> 0.270, r 4.83 ->
   6.04) made the longitudinal cyclic saturate above 21 m/s out of ground effect, and the
@@ -116,9 +116,9 @@ NOTES = """
   | terms M, D | holds | starts holding | stops holding |
   |---|---|---|---|
   | 0, 0 | 35 | `fig11c_collective_flat` | - |
-  | 0, 1 (default) | 35 | `fig11c_collective_flat`, `issue_figure_of_merit` | `fig8_torque_minor` |
+  | 0, 1 (default) | 35 | `fig11c_collective_flat`, figure of merit | `fig8_torque_minor` |
   | 1, 0 | 34 | phugoid real axis, P.S. minimum, momentum drag | (a) |
-  | 1, 1 | 34 | those three, `issue_figure_of_merit` | (a), `fig8_torque_minor` |
+  | 1, 1 | 34 | those three, figure of merit | (a), `fig8_torque_minor` |
 
   (a) `fig11b_moment_20`, `fig13_ground_real_part`, `fig13d_all_stable_h05`.  The points:
   0, 0: X1 0.159 -> 0.147, M1 0.0654 -> 0.0674; 0, 1: X1 -> 0.151, shroud_image_factor
@@ -142,7 +142,7 @@ NOTES = """
   - None of the 105-140 points of each run holds `fig10_cmt_slope`, `fig10d_r50_attitude`,
     `fig11_h1_envelope_end`, `fig11d_cyclic_min_20`, `fig12_inclined_infeasible`,
     `fig13_lo_stable_ground`, `fig13_phugoid_margin`, `fig13a_lo_rs_constant` or the
-    issue's bounded shrouded ground effect and stall-free h/R 0.5 hover: these depart for
+    physical checks' bounded shrouded ground effect and stall-free h/R 0.5 hover: these depart for
     the model's structure (the rotor and ground models), not for its tuned values.
   The landings move little with the default change: the five seeds of sea state 4, 15 m/s
   over the deck, pass with touchdown times within 0.2 s and tilts within 0.4 deg of
@@ -162,12 +162,12 @@ def markdown(entries, baseline=None, notes=NOTES):
         "# shroudfan_sim: conformance to the paper's stated results",
         "",
         "Generated by `shroudfan-sim conformance --out docs` "
-        "(shroudfan_sim/analysis/conformance.py); "
+        "(shroudfan_sim/analysis/conformance/); "
         "each holding entry is a test in test/test_conformance.py.",
         "",
         f"**{s['hold']} of {s['statements']} statements hold**"
         + (
-            f" (before issue 9: {summary_dict(baseline)['hold']} of "
+            f" (before: {summary_dict(baseline)['hold']} of "
             f"{summary_dict(baseline)['statements']})."
             if baseline
             else "."
@@ -195,7 +195,7 @@ def markdown(entries, baseline=None, notes=NOTES):
         ]
         b = base.get(e.id)
         if b is not None:
-            L.append(f"- before issue 9: {b['verdict']}, `{_compact(b['value'])}`")
+            L.append(f"- before: {b['verdict']}, `{_compact(b['value'])}`")
         L += [f"- verdict: **{e.verdict}** — {e.reason}", ""]
     return "\n".join(L) + "\n"
 
