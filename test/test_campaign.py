@@ -255,6 +255,7 @@ def embedded(tmp_path_factory, landing_file):
     return out, r
 
 
+@pytest.mark.slow  # starts a Dask cluster
 def test_embedded_cluster_campaign(embedded):
     out, r = embedded
     rows = rows_of(out)
@@ -365,12 +366,14 @@ def cluster(tmp_path_factory):
             p.wait()
 
 
+@pytest.mark.slow  # starts a Dask cluster
 def test_real_cluster_gives_the_embedded_rows(embedded, cluster, landing_file, tmp_path):
     address, _ = cluster
     run_campaign(tmp_path, landing_file, "--scheduler", address)
     assert rows_of(tmp_path) == rows_of(embedded[0])
 
 
+@pytest.mark.slow  # starts a Dask cluster
 def test_worker_killed_mid_campaign_loses_no_row(embedded, cluster, landing_file, tmp_path):
     address, workers = cluster
     p, parts = start_until_first_part(tmp_path, landing_file, "--scheduler", address)
@@ -386,6 +389,7 @@ def test_worker_killed_mid_campaign_loses_no_row(embedded, cluster, landing_file
 # --- resuming, refusing ------------------------------------------------------------------
 
 
+@pytest.mark.slow  # starts a Dask cluster
 def test_interrupted_campaign_resumes_without_flying_a_chunk_again(
     embedded, landing_file, tmp_path
 ):
@@ -497,6 +501,7 @@ def test_envelope_table_and_plot(tmp_path, capsys):
     assert doc["complete"] and doc["sea_states"][0]["rate"][2] == [0.6, 0.8, 0.6]
 
 
+@pytest.mark.slow  # starts a Dask cluster
 def test_envelope_of_a_real_campaign(embedded, tmp_path, capsys):
     png = tmp_path / "e.png"
     assert cli.main(["envelope", str(embedded[0]), "--plot", str(png)]) == 0

@@ -27,6 +27,8 @@ import struct
 import sys
 import time
 
+from .files import atomic_write_text
+
 ROS_DISTRO = "jazzy"
 
 
@@ -168,14 +170,7 @@ class BagRecorder:
         p = os.path.join(self.path, "metadata.yaml")
         with open(p, encoding="utf-8") as f:
             text = f.read()
-        _atomic_write(p, text.replace("ros_distro: rosbags", f"ros_distro: {ROS_DISTRO}"))
-
-
-def _atomic_write(path, text):
-    tmp = path + ".tmp"
-    with open(tmp, "w", encoding="utf-8") as f:
-        f.write(text)
-    os.replace(tmp, path)
+        atomic_write_text(p, text.replace("ros_distro: rosbags", f"ros_distro: {ROS_DISTRO}"))
 
 
 def write_metadata(bag, storage_file, storage, topics, start_ns, duration_ns):
@@ -216,7 +211,7 @@ def write_metadata(bag, storage_file, storage, topics, start_ns, duration_ns):
         "custom_data": None,
         "ros_distro": ROS_DISTRO,
     }
-    _atomic_write(
+    atomic_write_text(
         os.path.join(bag, "metadata.yaml"),
         yaml.safe_dump({"rosbag2_bagfile_information": info}, default_flow_style=False),
     )

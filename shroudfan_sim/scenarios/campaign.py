@@ -20,18 +20,17 @@ only the chunks without a part file.  At the end the parts are merged (in landin
 
 from __future__ import annotations
 
-import glob
 import hashlib
 import json
 import math
 import os
 import sys
-import tempfile
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..io.files import atomic_write, leftovers, read_text
 from ..model.params import ParameterError, config_file, read_yaml, validate_leaves
 from ..model.params import _nonneg
 
@@ -41,6 +40,7 @@ RETRIES = 3  # a chunk whose worker raised is run again up to this many times
 PARTS = "parts"
 MANIFEST = "campaign.json"
 MERGED = "landings.parquet"
+MAX_MANIFEST_BYTES = 16 * 2**20  # a campaign.json is a few kB
 
 # (dotted key, unit, shape, check, what the check is) of config/dispersions.yaml
 SCHEMA = [
@@ -301,30 +301,11 @@ def to_table(rows):
     return pa.Table.from_pylist(rows, schema=schema)
 
 
-def _atomic(dest, write):
-    """write(tmp path) a file next to dest, then rename it onto dest (never half a file)."""
-    d, base = os.path.split(dest)
-    fd, tmp = tempfile.mkstemp(dir=d, prefix=f".{base}.", suffix=".tmp")
-    os.close(fd)
-    try:
-        write(tmp)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, dest)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-
-
 def write_table(rows, dest):
     import pyarrow.parquet as pq
 
     table = to_table(rows)
-    _atomic(dest, lambda tmp: pq.write_table(table, tmp))
+    atomic_write(dest, lambda tmp: pq.write_table(table, tmp))
 
 
 def read_rows(path):
@@ -378,8 +359,7 @@ def prepare(spec: Spec, out, command=None):
     os.makedirs(os.path.join(out, PARTS), exist_ok=True)
     if os.path.exists(path):
         try:
-            with open(path, encoding="utf-8") as f:
-                old = json.load(f)
+            old = json.loads(read_text(path, MAX_MANIFEST_BYTES))
         except (OSError, ValueError) as exc:
             raise CampaignError(f"'{path}': not a campaign manifest ({exc})") from None
         if not isinstance(old, dict) or old.get("format") != FORMAT:
@@ -392,8 +372,8 @@ def prepare(spec: Spec, out, command=None):
                 + (f"; and {len(diff) - 5} more" if len(diff) > 5 else "")
             )
     else:
-        _atomic(path, lambda tmp: _write_json(tmp, doc))
-    for stale in glob.glob(os.path.join(out, PARTS, ".chunk-*.tmp")):
+        atomic_write(path, lambda tmp: _write_json(tmp, doc))
+    for stale in leftovers(os.path.join(out, PARTS), "chunk-*"):
         os.unlink(stale)  # left by a client killed mid-write (never a finished part)
     done = set()
     for cid, lds in by_chunk.items():
@@ -425,7 +405,7 @@ def merge(out, n_chunks):
     tables = [pq.read_table(part_path(out, c)) for c in range(n_chunks)]
     table = pa.concat_tables(tables)
     dest = os.path.join(out, MERGED)
-    _atomic(dest, lambda tmp: pq.write_table(table, tmp))
+    atomic_write(dest, lambda tmp: pq.write_table(table, tmp))
     return dest, table
 
 
