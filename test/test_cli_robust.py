@@ -13,7 +13,9 @@ import sys
 import numpy as np
 import pytest
 
+from shroudfan_sim.cli import args as cli_args
 from shroudfan_sim.cli import main as cli
+from shroudfan_sim.cli import model_commands
 from shroudfan_sim.analysis import identify as idf
 
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
@@ -88,15 +90,15 @@ def test_sweep_bad_speed_ranges(capsys, no_sweep, speeds, msg):
 
 
 def test_sweep_speed_range_is_inclusive_and_exact():
-    assert cli._speed_list("0:10:5") == [0.0, 5.0, 10.0]
-    assert cli._speed_list("3:3") == [3.0]
+    assert cli_args.speed_list("0:10:5") == [0.0, 5.0, 10.0]
+    assert cli_args.speed_list("3:3") == [3.0]
     assert (
-        cli._speed_list("0:1:0.1")[-1] == pytest.approx(1.0)
-        and len(cli._speed_list("0:1:0.1")) == 11
+        cli_args.speed_list("0:1:0.1")[-1] == pytest.approx(1.0)
+        and len(cli_args.speed_list("0:1:0.1")) == 11
     )
-    assert len(cli._speed_list("0:59.994:0.006")) == 10000  # the limit itself
+    assert len(cli_args.speed_list("0:59.994:0.006")) == 10000  # the limit itself
     with pytest.raises(Exception, match="at most 10000"):
-        cli._speed_list("0:60:0.006")  # 10001
+        cli_args.speed_list("0:60:0.006")  # 10001
 
 
 def test_sweep_duplicate_heights_refused(capsys, no_sweep):
@@ -445,7 +447,7 @@ def test_main_one_line_on_broken_pipe_and_interrupt(capsys, monkeypatch):
         raise KeyboardInterrupt
 
     for fn, code in ((pipe, 1), (intr, 130)):
-        monkeypatch.setattr(cli, "_cmd_loads", fn)
+        monkeypatch.setattr(model_commands, "_cmd_loads", fn)
         rc, out, err = main(capsys, "loads")
         assert rc == code and "Traceback" not in err
     monkeypatch.setattr(sys, "stdout", sys.__stdout__)

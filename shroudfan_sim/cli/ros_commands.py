@@ -1,0 +1,117 @@
+"""The commands that start or talk to ROS nodes: ros, record, trim-request (the only module
+of the command line that imports shroudfan_sim.nodes and rclpy, when a command runs)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+from .args import add_landing_case, add_trim_args, check_new_dir, check_out_dir, finite
+
+
+def add_ros(sub):
+    p = sub.add_parser(
+        "ros",
+        help="start sim_node, trim_node and the example autopilot (pip-only launcher)",
+        description="Starts the nodes as processes (what launch/sim.launch.py does in a ROS "
+        "install) and prints a status line from the simulator's topics.",
+    )
+    p.add_argument(
+        "--duration",
+        type=finite("--duration", 1.0, 86400.0),
+        default=None,
+        help="s of sim time (the run ends when odom's stamp has advanced that far; default "
+        "42: the whole demo course, or the deck landing's scenario.duration)",
+    )
+    p.add_argument(
+        "--real-time-factor", type=finite("--real-time-factor", 0.0, 100.0), default=1.0
+    )
+    p.add_argument("--no-autopilot", action="store_true")
+    p.add_argument(
+        "--record-bag",
+        default="",
+        metavar="DIR",
+        help="record a rosbag2 of the simulator's topics",
+    )
+    p.add_argument(
+        "--scenario",
+        choices=("default", "deck-landing"),
+        default="default",
+        help="default: the demo course; deck-landing: ship_node + sim_node + the autopilot's "
+        "deck landing, with its landing report (exit code 1 when it fails its limits)",
+    )
+    add_landing_case(p, "deck landing: ")
+    p.add_argument("--out", default=None, metavar="DIR", help="deck landing: report and plot")
+    p.set_defaults(func=_cmd_ros)
+    p = sub.add_parser(
+        "record", help="record the simulator's topics to a rosbag2 (rosbags writer)"
+    )
+    p.add_argument("--out", required=True, metavar="DIR")
+    p.add_argument(
+        "--duration", type=finite("--duration", 0.1, 86400.0), default=10.0, help="s of wall time"
+    )
+    p.add_argument("--storage", choices=("sqlite3", "mcap"), default="sqlite3")
+    p.add_argument("--namespace", default="", help="namespace of sim_node's topics")
+    p.set_defaults(func=_cmd_record)
+    p = sub.add_parser("trim-request", help="ask a running trim_node for a trim (client helper)")
+    add_trim_args(p)
+    p.add_argument("--modes", action="store_true")
+    p.set_defaults(func=_cmd_trim_request)
+
+
+def _cmd_ros(a):
+    from ..nodes import launcher
+
+    if a.record_bag:
+        check_new_dir("--record-bag", a.record_bag)
+    if a.scenario == "deck-landing":
+        from ..scenarios.landing import LandingCase
+
+        out = check_out_dir("--out", a.out) if a.out else None
+        spd, dr = a.wind_over_deck
+        case = LandingCase(sea_state=a.sea_state, wod_speed=spd, wod_direction=dr, seed=a.seed)
+        return launcher.run_deck_landing(
+            case,
+            real_time_factor=a.real_time_factor,
+            record_bag=a.record_bag,
+            out_dir=out,
+            duration=a.duration,
+        )
+    return launcher.run(
+        duration=42.0 if a.duration is None else a.duration,
+        real_time_factor=a.real_time_factor,
+        autopilot=not a.no_autopilot,
+        record_bag=a.record_bag,
+    )
+
+
+def _cmd_record(a):
+    from ..nodes import record
+
+    check_new_dir("--out", a.out)
+    n = record.record(a.out, a.duration, storage=a.storage, namespace=a.namespace)
+    print(f"recorded {n} messages to {a.out}")
+    return 0
+
+
+def _cmd_trim_request(a):
+    import rclpy
+
+    from ..nodes.trim_client import request_trim
+
+    rclpy.init()
+    node = rclpy.create_node("trim_request_cli")
+    try:
+        d = request_trim(
+            node,
+            a.speed,
+            a.h_over_r,
+            math.radians(a.ground_inclination_deg),
+            math.radians(a.flight_path_deg),
+            with_modes=a.modes,
+        )
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    print(json.dumps(d) if a.json else json.dumps(d, indent=1))
+    return 0 if d.get("converged") else 1
