@@ -431,6 +431,30 @@ def _truncated_svd(R):
     return U, sv, Vt, int(np.sum(sv > tol))
 
 
+def _uncertainty(R, s2, keys_s, undetermined):
+    """Standard errors of the fitted parameters (residual variance s2, R the triangular
+    factor of J), the pairs correlated beyond 0.95, and the SVD's right singular vectors Vt
+    and rank.  Along the directions the data does not determine (the null space of J) the
+    largest parameters join ``undetermined`` (in place) with an infinite standard error."""
+    _, sv, Vt, rank = _truncated_svd(R)
+    inv = (Vt[:rank].T / sv[:rank] ** 2) @ Vt[:rank]
+    stderr = np.sqrt(np.maximum(np.diag(inv) * s2, 0.0))
+    for v in Vt[rank:]:
+        for i in np.argsort(-np.abs(v))[:2]:
+            if abs(v[i]) > 0.3 and keys_s[i] not in undetermined:
+                undetermined.append(keys_s[i])
+                stderr[i] = math.inf
+    d = np.sqrt(np.maximum(np.diag(inv), 1e-300))
+    corr = inv / np.outer(d, d)
+    correlated = [
+        (keys_s[i], keys_s[j], float(corr[i, j]))
+        for i in range(len(keys_s))
+        for j in range(i + 1, len(keys_s))
+        if abs(corr[i, j]) > 0.95 and np.isfinite(stderr[i]) and np.isfinite(stderr[j])
+    ]
+    return stderr, correlated, Vt, rank
+
+
 def _stage(name, params, keys, table, rows, progress=None):
     say = progress if progress is not None else _Progress(None)
     prob = _Problem(params, keys, table, rows)
@@ -513,25 +537,8 @@ def _stage(name, params, keys, table, rows, progress=None):
             else:
                 break
             xs, (R, z, cost, ss, mx) = xn, new
-    dof = max(ny - len(xs), 1)
-    s2 = cost / dof
-    _, sv, Vt, rank = _truncated_svd(R)
-    inv = (Vt[:rank].T / sv[:rank] ** 2) @ Vt[:rank]
-    stderr = np.sqrt(np.maximum(np.diag(inv) * s2, 0.0))
-    # directions the data does not determine (null space of J)
-    for v in Vt[rank:]:
-        for i in np.argsort(-np.abs(v))[:2]:
-            if abs(v[i]) > 0.3 and keys_s[i] not in undetermined:
-                undetermined.append(keys_s[i])
-                stderr[i] = math.inf
-    d = np.sqrt(np.maximum(np.diag(inv), 1e-300))
-    corr = inv / np.outer(d, d)
-    correlated = [
-        (keys_s[i], keys_s[j], float(corr[i, j]))
-        for i in range(len(keys_s))
-        for j in range(i + 1, len(keys_s))
-        if abs(corr[i, j]) > 0.95 and np.isfinite(stderr[i]) and np.isfinite(stderr[j])
-    ]
+    s2 = cost / max(ny - len(xs), 1)
+    stderr, correlated, Vt, rank = _uncertainty(R, s2, keys_s, undetermined)
     if rank < len(xs):
         # no move along directions the data cannot see (the solver may wander along them):
         # their component is the prior's, kept only if the fit is no worse for it
