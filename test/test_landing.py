@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 import yaml
 
+from shroudfan_sim.control.deck_autopilot import Phase
 from shroudfan_sim.scenarios import landing
+from shroudfan_sim.scenarios.landing_report import TouchdownMonitor, gear_limit_load
 from shroudfan_sim.model.frames import euler_to_dcm
 from shroudfan_sim.model.params import ParameterError, config_file
 from shroudfan_sim.model.vehicle import Vehicle, make_state
@@ -33,7 +35,7 @@ def test_gear_limit_load_is_the_closed_form_impact_peak(vehicle):
         x = v0 / wd * np.exp(-z * w * t) * np.sin(wd * t)
         xd = v0 * np.exp(-z * w * t) * (np.cos(wd * t) - z * w / wd * np.sin(wd * t))
         peak = np.max(k * x + c * xd)
-        assert landing.gear_limit_load(vehicle, v0) == pytest.approx(peak, rel=2e-3)
+        assert gear_limit_load(vehicle, v0) == pytest.approx(peak, rel=2e-3)
 
 
 def test_config_leaves_are_checked():
@@ -55,7 +57,7 @@ def test_relative_pose_on_a_rolled_pitched_deck(vehicle):
     """The monitor's deck-frame position, relative velocity, tilt and foot heights against a
     direct construction: a vehicle 1 m above a deck rolled 5 deg, pitched -3 deg, yawed 20 deg,
     itself tilted with the deck (so level on it) and moving with the deck point under it."""
-    mon = landing.TouchdownMonitor(vehicle, 1, landing.load_config())
+    mon = TouchdownMonitor(vehicle, 1, landing.load_config())
     e = (math.radians(5), math.radians(-3), math.radians(20))
     Cd = euler_to_dcm(*e)
     spot = np.array([10.0, -4.0, -6.0])
@@ -127,7 +129,7 @@ def test_a_sea_state_4_landing_passes_its_limits(sea_state_4):
     assert abs(feet[-1]) < 0.02
     t = np.asarray(h["t"])
     assert t[0] < f["touchdown_time_s"] < t[-1]
-    assert set(np.unique(h["phase"])) == {int(p) for p in landing.Phase}
+    assert set(np.unique(h["phase"])) == {int(p) for p in Phase}
 
 
 def test_a_sea_state_6_landing_fails_for_the_deck_motion():

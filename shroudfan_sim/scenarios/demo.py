@@ -1,6 +1,8 @@
 """The default scenario (scenario.py: from config/sim.yaml's start, a hover at 3 m, climb to
 10 m, fly 30 m north, descend into ground effect to h/R = 1 and hover there) flown by the
-reference autopilot on the model alone, without ROS, with a status line."""
+reference autopilot on the model alone, without ROS, with a status line.  The aircraft is
+stepped by sim.engine (actuator rate limits and clamp, divergence), as SimCore and the
+deck landings are; its actuators start at the autopilot's first command."""
 
 from __future__ import annotations
 
@@ -12,11 +14,11 @@ import numpy as np
 
 from . import scenario
 from ..control.autopilot import HoverLQR
-from ..model import dynamics as dyn
 from ..model.slots import OUT as OUT_ROW, STATE
 from ..model import ground as gnd
 from ..model.frames import euler_from_quat
 from ..model.vehicle import Vehicle, flag_names, make_env, make_state
+from ..sim.engine import Engine
 
 OI = OUT_ROW.I
 SI = STATE.I
@@ -59,7 +61,9 @@ def fly(
     X = make_state(position_ned=start.position_ned, euler=(0.0, 0.0, start.heading))[None].copy()
     E = make_env(gnd.flat(-start.deck_down))[None].copy()
     OUT = np.zeros((1, OUT_ROW.N))
-    U = np.zeros((1, 4))
+    engine = Engine(veh, dt)
+    U_cmd = np.zeros((1, 4))
+    U = None  # the actuator positions
     n = int(round(duration * rate))
     t_wall0 = time.perf_counter()
     out(
@@ -73,11 +77,13 @@ def fly(
         t = k * dt
         if k % sub == 0:
             tgt, yaw = scenario.setpoint(t, start)
-            U[0] = ap.command(X[0], tgt, yaw, hr)
-        dyn.step_batch(X, U, E, veh.P, dt, 1, OUT)
+            U_cmd[0] = ap.command(X[0], tgt, yaw, hr)
+            if U is None:
+                U = np.clip(U_cmd, engine.u_lo, engine.u_hi)
+        _, health = engine.step(X, U, U_cmd, E, OUT, 1)
         hr = OUT[0, OI.h_over_r]
-        if not np.all(np.isfinite(X)):
-            out(f"t = {t:6.2f} s: the state diverged (NaN); stopping")
+        if health.diverged[0]:
+            out(f"t = {t:6.2f} s: the state diverged ({engine.reason(health)}); stopping")
             return Flight(
                 1, t, math.nan, math.nan, math.nan, math.nan, time.perf_counter() - t_wall0
             )

@@ -61,15 +61,14 @@ from ..model.frames import (
     frd_to_flu,
     ned_heading_from_enu_yaw,
     ned_to_enu,
-    quat_enu_flu_to_ned_frd,
     quat_from_euler,
-    quat_from_rotvec,
-    quat_mul,
     quat_ned_frd_to_enu_flu,
     quat_to_dcm,
 )
 from ..model.params import CONTROL_NAMES
 from ..model.slots import CONTROLS, ENV, EULER_STATE, GROUND, OUT, STATE
+from .deck import DeckTracker
+from .engine import Engine, FlightDeck, sample_wind
 from ..model.vehicle import Vehicle, make_env, make_state
 
 # named slots of the flat arrays
@@ -78,7 +77,6 @@ _EVEL = ENV.slice("ground_velocity")  # its point's velocity in E
 _ENDOT = ENV.slice("ground_normal_rate")  # its normal rate in E
 _ERATES = slice(min(_EVEL.start, _ENDOT.start), max(_EVEL.stop, _ENDOT.stop))
 _GPOINT, _GNORMAL = GROUND.slice("point"), GROUND.slice("normal")
-_GVEL, _GNDOT = GROUND.slice("velocity"), GROUND.slice("normal_rate")
 _FS = slice(OUT.slice("total_force").start, OUT.slice("total_moment").stop)
 _I_VSLIP = prm.PI.v_slip
 _POS, _VEL, _QUAT, _RATES = (STATE.slice(g) for g in ("position", "velocity", "quat", "rates"))
@@ -86,18 +84,6 @@ _WIND = ENV.slice("wind")
 
 WIND_OVERRIDE_TIMEOUT = 1.0  # s of sim time an external wind override holds without renewal
 WIND_MAX = 100.0  # m/s: a wind override beyond this is refused
-DECK_MIN_INTERVAL = 1e-3  # s between deck pose stamps
-DECK_MAX_SPEED = 30.0  # m/s, a ship deck (or a fast platform)
-DECK_MAX_ACCEL = 5.0 * G0  # m/s^2
-DECK_MAX_NORMAL_RATE = 2.0  # rad/s (|d n / dt|)
-DECK_MAX_INTERVAL = 1.0  # s: a longer stamp interval is extrapolated for at most this long
-DECK_LATE_HOLD = 0.5  # s: the rates held this long after the next pose was due
-DECK_STALE_DECAY = 0.5  # s: then they decay to zero over this time
-DECK_DECAY_CHUNK = 4  # steps per constant-rate piece while decaying
-DECK_REACQUIRE = 3  # consistent refused poses that re-acquire the deck
-DECK_PENETRATION_TOL = 0.05  # m: a new deck may not put a contact point deeper than this
-ABSURD_SPEED_FACTOR = 5.0  # x envelope.speed_max (40 m/s -> 200 m/s)
-ABSURD_RATE_FACTOR = 16.0  # x envelope.rate_max (6 rad/s -> 96 rad/s)
 RK4_LIMIT = 2.78  # |lambda dt| of RK4's stability boundary (real axis 2.785, imaginary 2.83)
 STIFFNESS_MARGIN = 1.5  # the contact modes must stay inside RK4_LIMIT / STIFFNESS_MARGIN
 SLIP_MARGIN = 1.5  # friction slope mu g / v_slip at most RK4_LIMIT / SLIP_MARGIN / dt
@@ -226,16 +212,8 @@ class SimCore:
         if self.env_period <= 0:
             raise ValueError(f"'env_period' must be > 0, got {self.env_period!r}")
         self.beyond_height = _finite("beyond_height", self.beyond_height)
-        if self.deck_extent is not None:
-            ext = [float(a) for a in self.deck_extent]
-            if len(ext) != 3 or not all(a >= 0.0 for a in ext):  # (NaN fails too)
-                raise ValueError(
-                    "'deck_extent' must be (aft, fore, half width) >= 0 m, "
-                    f"got {self.deck_extent!r}"
-                )
-            self.deck_extent = tuple(a if a > 0.0 else math.inf for a in ext)
-            if all(math.isinf(a) for a in self.deck_extent):
-                self.deck_extent = None
+        self.flight_deck = FlightDeck.from_extent(self.deck_extent, self.beyond_height)
+        self.deck_extent = None if self.flight_deck is None else self.flight_deck.extent
         self.lockstep_steps = int(self.lockstep_steps)
         if self.lockstep_steps < 1 or int(self.lockstep_credit_cap) < 1:
             raise ValueError("'lockstep_steps' and 'lockstep_credit_cap' must be >= 1")
@@ -246,12 +224,23 @@ class SimCore:
             self.vehicle.params.values["controls.rate_limit"], dtype=float
         )
         self.P = self._integrator_params()
+        self.engine = Engine(self.vehicle, self.dt, self.P)
+        self.deck = DeckTracker(
+            self.dt,
+            None,
+            self._deepest_contact,
+            self._co_move,
+            jump_limit=self.deck_jump_limit,
+            flight_deck=self.flight_deck,
+            from_model=self.ship is not None,
+        )
         if self.sensors is not None:
             self.sensors.mass = self.vehicle.params.values["mass.weight"] / G0
         self._out_now = np.zeros((1, dyn.NOUT))  # the loads at the state the sensors sample
         self._xdot = np.zeros(STATE.N)
         self._index = {n: i for i, n in enumerate(CONTROL_NAMES)}
         self.counters = Counters()
+        self.deck.counters = self.counters
         self.reset()
 
     # -- validation of everything that feeds the state ---------------------------------------
@@ -341,22 +330,7 @@ class SimCore:
         north, east, _ = enu_to_ned((ic.x, ic.y, 0.0))
         deck_down = -ic.deck_height
         self.E = make_env(gnd.flat(ic.deck_height))[None].copy()
-        self._deck_last = (
-            None  # (stamp, point_ned, normal_ned, velocity or None) of the last accepted pose
-        )
-        self._deck_rates = None  # (velocity, normal rate) measured from the last pair
-        self._deck_due = 0.0  # sim time the rates are held to (next pose due + DECK_LATE_HOLD)
-        self._candidates = []  # refused poses that may re-acquire the deck
-        self.deck_stale = False
-        # the deck frame's attitude (deck FRD -> NED, w first) of the last accepted pose (the
-        # ship model's at each sample); the initial flat deck's x axis points north
-        self._deck_quat = np.array([1.0, 0.0, 0.0, 0.0])
-        self._pose_quat = self._deck_quat
-        self._pose_age = 0.0  # s: how late the pose being checked arrived
-        # beyond the finite deck's edges the environment row holds the surface beyond; the
-        # deck is kept here then (an environment row with its plane, and the sim time it is of)
-        self.beyond_deck = False
-        self._deck_kept = None
+        self.deck.reset(self.E)
         R = self.vehicle.params.R
         if ic.mode == "deck":
             feet = float(
@@ -393,7 +367,6 @@ class SimCore:
         if not np.all(np.isfinite(x)):
             raise ValueError("the initial condition gives a non-finite state")
         self.X = x[None].copy()
-        self._X_good = self.X.copy()
         self.U_cmd = self.u_trim.copy()
         self.U = self.u_trim.copy()
         self.OUT = np.zeros((1, dyn.NOUT))
@@ -436,68 +409,40 @@ class SimCore:
         if self.ship is not None:
             spot = getattr(self.ship, "spot", None)
             if spot is None:
-                self._set_deck_row(self.ship.ground_plane(self.t))
+                self.deck.set_sample(self.ship.ground_plane(self.t), None, self.t)
             else:
                 s = spot(self.t)
-                self._set_deck_row(s.ground_plane())
-                self._deck_quat = np.asarray(s.quat, dtype=float)
-        if self.deck_extent is not None:
-            self._deck_or_beyond()
+                self.deck.set_sample(s.ground_plane(), s.quat, self.t)
+        if self.flight_deck is not None:
+            self.deck.over_or_beyond(self.t, self.X[0, _POS])
         override = self._wind_override
         if override is not None and self.t - override[0] <= WIND_OVERRIDE_TIMEOUT:
             self.E[0, _WIND] = override[1]
         elif self.wind is not None:
-            x = self.X[0]
-            v_ned = quat_to_dcm(x[_QUAT]) @ x[_VEL]
-            self.E[0, _WIND] = self.wind.velocity(self.t, x[_POS], v_ned)
+            sample_wind(self.E, self.X, self.t, (self.wind,))
         else:
             self.E[0, _WIND] = 0.0
         self._env_next = self.t + self.env_period
 
-    # -- the deck plane, and the surface beyond a finite deck ---------------------------------
+    # -- the deck plane (sim.deck.DeckTracker), and the surface beyond a finite deck ----------
     def deck_row(self):
         """The deck plane now (slots.GROUND: point, normal, velocity, normal rate; NED): the
         environment row's ground over the deck, the kept one moved on to now beyond it."""
-        if not self.beyond_deck:
-            return self.E[0, _GS]
-        row, t = self._deck_kept
-        if self.t != t:
-            row = dyn.env_at(row, self.t - t)
-            self._deck_kept = (row, self.t)
-        return row[_GS]
+        return self.deck.row(self.t)
 
-    def _set_deck_row(self, g):
-        if self.beyond_deck:
-            row = self._deck_kept[0]
-            row[_GS] = g
-            self._deck_kept = (row, self.t)
-        else:
-            self.E[0, _GS] = g
+    def deck_quat_ned(self):
+        """The deck frame's attitude now (deck FRD -> NED, w first)."""
+        return self.deck.quat_ned(self.t)
 
-    def _set_deck_rates(self, vel, ndot):
-        g = self.deck_row()
-        g[_GVEL] = vel
-        g[_GNDOT] = ndot
+    @property
+    def beyond_deck(self):
+        """The vehicle's c.g. is beyond the finite deck's edges (the ground is the sea)."""
+        return self.deck.beyond
 
-    def _deck_or_beyond(self):
-        """The ground under the vehicle's c.g.: the deck plane over the finite deck, the flat
-        surface at beyond_height beyond its edges (landing.fly_batch's rule, there with the
-        ship's own lever arm)."""
-        g = self.deck_row()
-        if self._deck_last is None and self.ship is None:
-            over = True  # the initial flat deck (before the first pose) has no edges
-        else:
-            C = quat_to_dcm(self.deck_quat_ned())  # deck FRD -> NED
-            r = C.T @ (self.X[0, _POS] - g[_GPOINT])
-            aft, fore, half = self.deck_extent
-            over = -aft <= r[0] <= fore and abs(r[1]) <= half
-        if over and self.beyond_deck:
-            self.E[0, _GS] = g
-            self.beyond_deck, self._deck_kept = False, None
-        elif not over and not self.beyond_deck:
-            self._deck_kept = (self.E[0].copy(), self.t)
-            self.beyond_deck = True
-            self.E[0, _GS] = gnd.flat(self.beyond_height)
+    @property
+    def deck_stale(self):
+        """Deck poses stopped coming: the deck motion decayed to rest."""
+        return self.deck.stale
 
     def set_wind_override(self, wind_enu):
         """An external wind (ENU, m/s) that replaces the wind model at the vehicle for the next
@@ -589,169 +534,7 @@ class SimCore:
         if frame_id is not None and frame_id not in ("", self.odom_frame):
             self.counters.deck_frame += 1
             return [f"deck pose in frame {_few([frame_id])}, not '{self.odom_frame}': refused"]
-        try:
-            stamp = float(stamp)
-            p = np.asarray(position_enu, dtype=float).reshape(3)
-            q = np.asarray(quat_enu, dtype=float).reshape(4)
-        except (TypeError, ValueError):
-            self.counters.nonfinite_deck += 1
-            return ["malformed deck pose"]
-        if not (np.all(np.isfinite(p)) and np.all(np.isfinite(q)) and math.isfinite(stamp)):
-            self.counters.nonfinite_deck += 1
-            return ["non-finite deck pose"]
-        nq = float(np.linalg.norm(q))
-        if abs(nq - 1.0) > 1e-3:
-            self.counters.bad_deck_quaternion += 1
-            return [f"deck quaternion norm {nq:.4f}, not a unit quaternion"]
-        if stamp <= 0.0:
-            self.counters.deck_stamp += 1
-            return ["deck pose with a zero (or negative) stamp: refused"]
-        C = quat_to_dcm(q / nq)
-        n_ned = -enu_to_ned(C[:, 2])  # into the deck, NED
-        self._pose_quat = quat_enu_flu_to_ned_frd(q / nq)  # kept if the pose is accepted
-        age = 0.0 if now is None else float(now) - stamp
-        self._pose_age = age if 0.0 <= age <= DECK_MAX_INTERVAL else 0.0  # (else another clock)
-        p_ned = enu_to_ned(p)
-        if self._deck_last is None:
-            return self._new_deck(stamp, p_ned, n_ned, None, "first deck pose")
-        t0, p0, n0, v0 = self._deck_last
-        dt = stamp - t0
-        if dt < DECK_MIN_INTERVAL:
-            self.counters.deck_stamp += 1
-            what = (
-                "repeated" if dt == 0 else ("reversed or out of order" if dt < 0 else "too close")
-            )
-            return [
-                f"deck pose stamp {what} ({dt * 1e3:+.3f} ms after the last accepted one, "
-                f"at least {DECK_MIN_INTERVAL * 1e3:g} ms): refused"
-            ]
-        vel = (p_ned - p0) / dt
-        ndot = (n_ned - n0) / dt
-        pred = p0 + (v0 if v0 is not None else 0.0) * min(dt, DECK_MAX_INTERVAL)
-        jump = float(np.linalg.norm(p_ned - pred))
-        turn = math.acos(max(-1.0, min(1.0, float(n_ned @ n0))))
-        bad = self._rates_problem(vel, ndot, v0, dt)
-        if jump > self.deck_jump_limit or turn > 0.5:
-            self.counters.deck_jump += 1
-            problem = f"deck pose jump of {jump:.2f} m / {math.degrees(turn):.1f} deg rejected"
-        elif bad:
-            self.counters.deck_speed += 1
-            problem = bad
-        else:
-            self._candidates = []
-            self._accept(stamp, p_ned, n_ned, vel, ndot, dt)
-            return []
-        return [problem] + self._candidate(stamp, p_ned, n_ned)
-
-    def _rates_problem(self, vel, ndot, v_prev, dt):
-        sp = float(np.linalg.norm(vel))
-        if sp > DECK_MAX_SPEED:
-            return f"deck speed {sp:.3g} m/s beyond {DECK_MAX_SPEED:g} m/s: refused"
-        nr = float(np.linalg.norm(ndot))
-        if nr > DECK_MAX_NORMAL_RATE:
-            return (
-                f"deck normal rate {nr:.3g} rad/s beyond {DECK_MAX_NORMAL_RATE:g} rad/s: refused"
-            )
-        if v_prev is not None:
-            acc = float(np.linalg.norm(vel - v_prev)) / dt
-            if acc > DECK_MAX_ACCEL:
-                return (
-                    f"deck acceleration {acc:.3g} m/s^2 beyond {DECK_MAX_ACCEL:.3g} m/s^2: refused"
-                )
-        return ""
-
-    def _candidate(self, stamp, p_ned, n_ned):
-        """A refused (jump or too fast) pose: re-acquire the deck after DECK_REACQUIRE
-        consistent ones in a row."""
-        cands = self._candidates
-        if cands:
-            t1, p1, n1 = cands[-1]
-            dt = stamp - t1
-            ok = dt >= DECK_MIN_INTERVAL
-            if ok:
-                vel, ndot = (p_ned - p1) / dt, (n_ned - n1) / dt
-                ok = (
-                    np.linalg.norm(vel) <= DECK_MAX_SPEED
-                    and np.linalg.norm(ndot) <= DECK_MAX_NORMAL_RATE
-                )
-            if not ok:
-                cands.clear()
-        cands.append((stamp, p_ned, n_ned))
-        if len(cands) < DECK_REACQUIRE:
-            return []
-        t1, p1, n1 = cands[-2]
-        dt = stamp - t1
-        res = self._new_deck(
-            stamp,
-            p_ned,
-            n_ned,
-            ((p_ned - p1) / dt, (n_ned - n1) / dt, dt),
-            f"deck re-acquired after {len(cands)} consistent poses",
-        )
-        if self._deck_last is not None and self._deck_last[0] == stamp:
-            cands.clear()
-        return res
-
-    def _new_deck(self, stamp, p_ned, n_ned, rates, what):
-        depth = self._deepest_contact(p_ned, n_ned)
-        if depth > DECK_PENETRATION_TOL:
-            self.counters.deck_implausible += 1
-            return [
-                f"{what} refused: it would put the vehicle {depth:.2f} m into the deck "
-                f"(at most {DECK_PENETRATION_TOL:g} m); accepted once the vehicle is above it"
-            ]
-        if rates is None:
-            self._accept(stamp, p_ned, n_ned, None, None, None)
-            return []
-        self.counters.deck_reacquired += 1
-        self._accept(stamp, p_ned, n_ned, *rates)
-        return [
-            f"{what}: warning, the deck moved to "
-            f"({', '.join(f'{a:.2f}' for a in ned_to_enu(p_ned))}) m (ENU)"
-        ]
-
-    def _accept(self, stamp, p_ned, n_ned, vel, ndot, dt):
-        g = np.zeros(GROUND.N)
-        g[_GPOINT] = p_ned
-        g[_GNORMAL] = n_ned
-        if vel is not None:
-            age = self._pose_age
-            g[_GPOINT] = p_ned + vel * age  # the deck now, not at the late pose's stamp
-            n_now = n_ned + ndot * age
-            g[_GNORMAL] = n_now / np.linalg.norm(n_now)
-            g[_GVEL] = vel
-            g[_GNDOT] = ndot
-            self._deck_rates = (vel.copy(), ndot.copy())
-            self._deck_due = self.t + max(0.0, min(dt, DECK_MAX_INTERVAL) - age) + DECK_LATE_HOLD
-            self._co_move(vel)
-        else:
-            self._deck_rates = None
-        self.deck_stale = False
-        self._deck_quat = self._pose_quat
-        self._deck_last = (stamp, p_ned.copy(), n_ned.copy(), None if vel is None else vel.copy())
-        self._set_deck_row(g)
-
-    def _deck_schedule(self):
-        """Set the deck rates for the next piece of integration; returns the most steps the
-        piece may take (None: no limit)."""
-        if self._deck_rates is None:
-            return None
-        age = self.t - self._deck_due
-        if age < 0.0:
-            return max(1, int(math.ceil(-age / self.dt - 1e-9)))
-        if age >= DECK_STALE_DECAY:
-            s = 0.0
-        else:
-            s = 1.0 - (age + 0.5 * DECK_DECAY_CHUNK * self.dt) / DECK_STALE_DECAY
-            s = max(0.0, s)
-        vel, ndot = self._deck_rates
-        self._set_deck_rates(s * vel, s * ndot)
-        if s == 0.0:
-            self._deck_rates = None
-            self.deck_stale = True
-            self.counters.deck_stale += 1
-            return None
-        return DECK_DECAY_CHUNK
+        return self.deck.set_pose(self.t, stamp, position_enu, quat_enu, now)
 
     # -- time ----------------------------------------------------------------------------
     def step_lockstep(self):
@@ -762,61 +545,57 @@ class SimCore:
         self.lockstep_credit -= 1
         return self.step(self.lockstep_steps)
 
+    def _check_timeout(self):
+        """The failsafe: no accepted command for command_timeout s (0: never)."""
+        if (
+            self.command_timeout > 0
+            and self.t - self.last_command_t > self.command_timeout
+            and not self.in_failsafe
+        ):
+            self.in_failsafe = True
+            self.counters.timeouts += 1
+            if self.failsafe == "hold_trim":
+                self.U_cmd = self.u_trim.copy()
+
     def step(self, n=1):
-        """Advance n fixed steps (no-op while paused or diverged).  Returns the steps taken."""
+        """Advance n fixed steps (no-op while paused or diverged).  Returns the steps taken.
+        The engine (sim.engine) moves the actuators at their rate limits one step at a time;
+        once the command is reached it takes the steps in one compiled call, cut here at the
+        next possible command timeout, deck schedule change, environment sample and sensor
+        sample."""
         if self.paused or self.diverged:
             return 0
         done = 0
         while done < n:
-            if (
-                self.command_timeout > 0
-                and self.t - self.last_command_t > self.command_timeout
-                and not self.in_failsafe
-            ):
-                self.in_failsafe = True
-                self.counters.timeouts += 1
-                if self.failsafe == "hold_trim":
-                    self.U_cmd = self.u_trim.copy()
-            if self.U.tobytes() == self.U_cmd.tobytes():  # (cheaper than array_equal)
-                # the command is reached: the remaining steps in one compiled call, up to the
-                # next possible command timeout
-                k = n - done
-                if self.command_timeout > 0 and not self.in_failsafe:
-                    left = self.command_timeout - (self.t - self.last_command_t)
-                    k = max(1, min(k, int(left / self.dt) + 1))
-            else:
-                # actuator rate limits: one step at a time while the actuators move
-                du = np.clip(
-                    self.U_cmd - self.U, -self.rate_limits * self.dt, self.rate_limits * self.dt
-                )
-                self.U = self.U + du
-                k = 1
-            kd = self._deck_schedule()
+            self._check_timeout()
+            k = n - done
+            if self.command_timeout > 0 and not self.in_failsafe:
+                left = self.command_timeout - (self.t - self.last_command_t)
+                k = max(1, min(k, int(left / self.dt) + 1))
+            kd = self.deck.schedule(self.t)
             if kd is not None:
                 k = min(k, kd)
             if (
                 self.ship is not None
                 or self.wind is not None
                 or self._wind_override is not None
-                or self.deck_extent is not None
+                or self.flight_deck is not None
             ):
                 if self.t >= self._env_next - 1e-9:
                     self._update_env()
                 k = min(k, max(1, int(math.ceil((self._env_next - self.t) / self.dt - 1e-9))))
             if self._sensor_next < math.inf:  # up to the next sensor sample time
                 k = min(k, max(1, int(math.ceil((self._sensor_next - self.t) / self.dt - 1e-9))))
-            self._X_good[:] = self.X
-            dyn.step_batch(self.X, self.U[None], self.E, self.P, self.dt, k, self.OUT)
+            k, health = self.engine.step(
+                self.X, self.U[None], self.U_cmd[None], self.E, self.OUT, k
+            )
             self.steps += k
             self.t = self.steps * self.dt
             done += k
-            reason = self._divergence()
+            reason = self._divergence(health)
             if reason:
                 self.diverged = True
                 self.diverged_reason = reason
-                if not (np.all(np.isfinite(self.X)) and np.all(np.isfinite(self.OUT[0, _FS]))):
-                    self.X[:] = self._X_good  # nothing non-finite stays in the state
-                    self.OUT[0, _FS] = 0.0
                 break
             if self.t >= self._sensor_next - 1e-9:
                 self._sample_sensors()
@@ -838,42 +617,14 @@ class SimCore:
         """{sensor name: [measurements delivered by now]} (model.sensors; {} without)."""
         return {} if self.sensors is None else self.sensors.pop(self.t)
 
-    def deck_quat_ned(self):
-        """The deck frame's attitude now (deck FRD -> NED, w first): the last accepted pose's
-        (or the ship model's), turned by the least rotation that brings its z axis onto the
-        deck normal as it moves on between poses."""
-        q = self._deck_quat
-        z = quat_to_dcm(q)[:, 2]
-        n = self.deck_row()[_GNORMAL]
-        axis = np.array(
-            [z[1] * n[2] - z[2] * n[1], z[2] * n[0] - z[0] * n[2], z[0] * n[1] - z[1] * n[0]]
-        )
-        s = float(np.linalg.norm(axis))
-        if s < 1e-12 or not np.all(np.isfinite(n)):
-            return q
-        turn = math.atan2(s, float(z @ n)) / s
-        return quat_mul(quat_from_rotvec(axis * turn), q)
-
-    def _divergence(self):
-        finite, speed, rate = dyn.state_check(self.X[0], self.OUT[0])
-        if not finite:
-            return "non-finite state"
-        v = self.vehicle.params.values
-        beyond = speed > v["envelope.speed_max"] or rate > v["envelope.rate_max"]
-        if beyond and not self.beyond_envelope:
-            self.counters.envelope_exceeded += 1
-        self.beyond_envelope = beyond
-        if speed > ABSURD_SPEED_FACTOR * v["envelope.speed_max"]:
-            return (
-                f"speed {speed:.1f} m/s: physically absurd "
-                f"(> {ABSURD_SPEED_FACTOR:g} x envelope.speed_max)"
-            )
-        if rate > ABSURD_RATE_FACTOR * v["envelope.rate_max"]:
-            return (
-                f"body rate {rate:.1f} rad/s: physically absurd "
-                f"(> {ABSURD_RATE_FACTOR:g} x envelope.rate_max)"
-            )
-        return ""
+    def _divergence(self, health):
+        """The engine's divergence text ('' if none); the envelope diagnostic meanwhile."""
+        if health.finite[0]:
+            beyond = bool(self.engine.beyond_envelope(health)[0])
+            if beyond and not self.beyond_envelope:
+                self.counters.envelope_exceeded += 1
+            self.beyond_envelope = beyond
+        return self.engine.reason(health)
 
     # -- outputs in ROS conventions ----------------------------------------------------------
     def odom(self):

@@ -1,0 +1,320 @@
+"""The deck landing's report from the true motion of N vehicles (TouchdownMonitor): touchdown
+time, sink rate and speed along the deck relative to the deck at first contact, position
+error from the spot, tilt and yaw relative to the deck, peak gear load against the gear's own
+limit load (gear_limit_load), bounce, rim strike, slide and tip on the deck, early contact,
+ditching; pass or fail against the limits of config/landing.yaml with the reasons; its text
+(report_text) and time histories (HISTORY, record_history, history_of, write_history_csv)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..control.deck_autopilot import Phase
+from ..model.atmosphere import G0
+from ..model.contact import contact_points
+from ..model.frames import euler_from_dcm_batch, quat_to_dcm_batch
+from ..model.slots import STATE
+
+
+def gear_limit_load(vehicle, sink_rate, dt=1e-4):
+    """Peak normal load (N) of the gear in a level drop onto a fixed deck at ``sink_rate``
+    (m/s), all feet at once, rotor thrust balancing the weight: the gear's own limit load at
+    the limit sink rate (each foot a linear spring-damper, contact.gear_stiffness/_damping)."""
+    v = vehicle.params.values
+    n = len(np.asarray(v["contact.gear_points"]))
+    k, c = n * v["contact.gear_stiffness"], n * v["contact.gear_damping"]
+    m = v["mass.weight"] / G0
+    x, xd, peak = 0.0, float(sink_rate), 0.0
+    while xd > 0.0 or x > 0.0:
+        f = max(k * x + c * xd, 0.0)
+        peak = max(peak, f)
+        if xd <= 0.0:
+            break
+        xd -= f / m * dt
+        x += xd * dt
+    return peak
+
+
+class TouchdownMonitor:
+    """The landing figures of N vehicles, accumulated step by step from the true motion."""
+
+    FIELDS = (
+        "touchdown",
+        "touchdown_time_s",
+        "sink_rate_mps",
+        "lateral_speed_mps",
+        "position_error_m",
+        "tilt_deg",
+        "yaw_error_deg",
+        "peak_gear_load_N",
+        "peak_load_factor",
+        "bounce_height_m",
+        "bounces",
+        "rim_strike",
+        "slide_m",
+        "max_tilt_on_deck_deg",
+        "forced",
+        "early_contact",
+        "ditched",
+        "diverged",
+    )
+
+    def __init__(self, vehicle, n, cfg):
+        self.cfg = cfg
+        self.W = vehicle.params.values["mass.weight"]
+        self.load_limit = gear_limit_load(vehicle, cfg["limits.sink_rate"])
+        self.gear, self.rim = contact_points(vehicle.params.values)
+        # farthest contact point from the c.g. (m)
+        self.reach = float(np.max(np.linalg.norm(np.vstack([self.gear, self.rim]), axis=1)))
+        self.n = n
+        self.touch = np.zeros(n, dtype=bool)
+        self.t_td = np.full(n, np.nan)
+        self.sink = np.full(n, np.nan)
+        self.lateral = np.full(n, np.nan)
+        self.pos_err = np.full(n, np.nan)
+        self.tilt = np.full(n, np.nan)
+        self.yaw_err = np.full(n, np.nan)
+        self.peak = np.zeros(n)
+        self.bounce = np.zeros(n)
+        self.bounces = np.zeros(n, dtype=int)
+        self.airborne = np.zeros(n, dtype=bool)
+        self.rim_strike = np.zeros(n, dtype=bool)
+        self.settle_pos = np.full((n, 3), np.nan)
+        self.slide = np.zeros(n)
+        self.max_tilt = np.zeros(n)
+        self.diverged = np.zeros(n, dtype=bool)
+        self.done = np.zeros(n, dtype=bool)
+        self.early = np.zeros(n, dtype=bool)  # first contact before the final descent
+        self.ditched = np.zeros(n, dtype=bool)  # down in the sea beyond the deck's edges
+
+    def relative(self, X, spot_pos, spot_vel, omega, deck_C):
+        """Per vehicle: c.g. position in the deck frame, velocity relative to the deck point
+        under it (deck frame), body -> deck matrix, lowest gear and rim heights over the deck."""
+        C = quat_to_dcm_batch(X[:, STATE.slice("quat")])
+        p = X[:, STATE.slice("position")]
+        v = np.einsum("nij,nj->ni", C, X[:, STATE.slice("velocity")])
+        r = p - spot_pos
+        v_deck = spot_vel + np.cross(omega, r)
+        r_d = np.einsum("nji,nj->ni", deck_C, r)
+        v_d = np.einsum("nji,nj->ni", deck_C, v - v_deck)
+        Crel = np.einsum("nji,njk->nik", deck_C, C)
+        # heights of the contact points over the deck (deck z down: height = -z)
+        gear_h = -(r_d[:, None, 2] + np.einsum("nij,kj->nki", Crel, self.gear)[..., 2])
+        rim_h = -(r_d[:, None, 2] + np.einsum("nij,kj->nki", Crel, self.rim)[..., 2])
+        return r_d, v_d, Crel, gear_h.min(axis=1), rim_h.min(axis=1)
+
+    def update(self, t, X, spot_pos, spot_vel, omega, deck_C, contact_force, active, phase, over):
+        """One step: ``over`` marks the vehicles over the flight deck (elsewhere the ground is
+        the sea: down to it is ditching)."""
+        rows = np.arange(self.n)
+        args = (X, spot_pos, spot_vel, omega, deck_C, contact_force, active, phase, over)
+        return self.update_rows(rows, t, *args)[:4]
+
+    def update_rows(
+        self, rows, t, X, spot_pos, spot_vel, omega, deck_C, contact_force, active, phase, over
+    ):
+        """update() of the vehicles ``rows`` (indices) alone, the arguments being theirs;
+        (r_d, v_d, Crel, gear_h, rim_h) of those rows."""
+        r_d, v_d, Crel, gear_h, rim_h = self.relative(X, spot_pos, spot_vel, omega, deck_C)
+        live = active & ~self.done[rows]
+        sea = live & ~over & (-X[:, STATE.I.position_d] < 0.5)
+        if np.any(sea):
+            self.ditched[rows[sea]] = True
+            self.done[rows[sea]] = True
+            live &= ~sea
+        live &= over
+        if not np.any(live):
+            return r_d, v_d, Crel, gear_h, rim_h
+        tilt = np.arccos(np.clip(Crel[:, 2, 2], -1.0, 1.0))
+        self.rim_strike[rows[live & (rim_h <= 0.0)]] = True
+        new = live & ~self.touch[rows] & (gear_h <= 0.0)
+        if np.any(new):
+            i = rows[new]
+            self.touch[i] = True
+            self.t_td[i] = t
+            self.sink[i] = v_d[new, 2]
+            self.lateral[i] = np.hypot(v_d[new, 0], v_d[new, 1])
+            self.pos_err[i] = np.hypot(r_d[new, 0], r_d[new, 1])
+            self.tilt[i] = tilt[new]
+            self.yaw_err[i] = np.arctan2(Crel[new, 1, 0], Crel[new, 0, 0])
+            self.early[i] = phase[new] < Phase.touchdown
+        on = live & self.touch[rows]
+        if np.any(on):
+            i = rows[on]
+            g = gear_h[on]
+            self.peak[i] = np.maximum(self.peak[i], contact_force[on])
+            up = g > 0.005
+            self.bounces[i] += (up & ~self.airborne[i]).astype(int)
+            self.airborne[i] = up
+            self.bounce[i] = np.maximum(self.bounce[i], g)
+            age = t - self.t_td[i]
+            sp = self.settle_pos[i]
+            rd = r_d[on]
+            start = (age >= 0.5) & ~np.isfinite(sp[:, 0])
+            sp[start] = rd[start]
+            self.settle_pos[i] = sp
+            s = np.isfinite(sp[:, 0])
+            d = np.hypot(rd[:, 0] - sp[:, 0], rd[:, 1] - sp[:, 1])
+            self.slide[i] = np.where(s, np.maximum(self.slide[i], d), self.slide[i])
+            self.max_tilt[i] = np.maximum(self.max_tilt[i], tilt[on])
+            self.done[i] |= age >= self.cfg["touchdown.settle_time"]
+        return r_d, v_d, Crel, gear_h, rim_h
+
+    def near(self, X, r_d, v_d, Crel, gear_h, rim_h, ahead):
+        """Which of these vehicles (the arguments theirs, from update_rows) could reach the deck
+        plane or the sea within ``ahead`` seconds: their lowest contact point within a margin
+        of twice the distance their c.g. (relative to the deck) and their farthest contact
+        point (rotating) cover in that time at their present speeds, plus 0.1 m.  The
+        others can touch nothing, strike nothing and ditch nowhere in that time: their
+        monitor need not run before its end."""
+        speed = np.sqrt(np.einsum("ni,ni->n", v_d, v_d))
+        w = X[:, STATE.slice("rates")]
+        spin = self.reach * np.sqrt(np.einsum("ni,ni->n", w, w))
+        margin = 0.1 + 2.0 * ahead * (speed + spin)
+        lowest = np.minimum(gear_h, rim_h)
+        height = -X[:, STATE.I.position_d]
+        return ~(lowest > margin) | ~(height > 0.5 + margin)
+
+    def report(self, i, forced=False) -> dict:
+        """The landing report of vehicle i: figures, limits and pass/fail with the reasons."""
+        c = self.cfg
+        fig = {
+            "touchdown": bool(self.touch[i]),
+            "touchdown_time_s": float(self.t_td[i]),
+            "sink_rate_mps": float(self.sink[i]),
+            "lateral_speed_mps": float(self.lateral[i]),
+            "position_error_m": float(self.pos_err[i]),
+            "tilt_deg": math.degrees(self.tilt[i]),
+            "yaw_error_deg": math.degrees(self.yaw_err[i]),
+            "peak_gear_load_N": float(self.peak[i]),
+            "peak_load_factor": float(self.peak[i] / self.W),
+            "bounce_height_m": float(self.bounce[i]),
+            "bounces": int(self.bounces[i]),
+            "rim_strike": bool(self.rim_strike[i]),
+            "slide_m": float(self.slide[i]),
+            "max_tilt_on_deck_deg": math.degrees(self.max_tilt[i]),
+            "forced": bool(forced),
+            "early_contact": bool(self.early[i]),
+            "ditched": bool(self.ditched[i]),
+            "diverged": bool(self.diverged[i]),
+        }
+        fails = []
+        if self.diverged[i]:
+            fails.append("the simulation diverged")
+        if self.ditched[i]:
+            fails.append("the vehicle came down in the sea beyond the flight deck")
+        elif not self.touch[i]:
+            fails.append("no touchdown within the scenario time")
+        else:
+            if self.early[i]:
+                fails.append("the deck was struck before the final descent (deck motion)")
+            for key, lim, what, scale, unit in (
+                ("sink_rate_mps", "limits.sink_rate", "relative sink rate", 1.0, "m/s"),
+                ("lateral_speed_mps", "limits.lateral_speed", "speed along the deck", 1.0, "m/s"),
+                ("position_error_m", "limits.position_error", "position error", 1.0, "m"),
+                ("tilt_deg", "limits.attitude", "tilt relative to the deck", 180 / math.pi, "deg"),
+                ("bounce_height_m", "limits.bounce_height", "bounce", 1.0, "m"),
+                ("slide_m", "limits.slide", "slide on the deck", 1.0, "m"),
+                ("max_tilt_on_deck_deg", "limits.tip", "tilt on the deck", 180 / math.pi, "deg"),
+            ):
+                val, L = fig[key], c[lim] * scale
+                if not val <= L:
+                    fails.append(f"{what} {val:.3g} {unit} beyond the limit {L:.3g} {unit}")
+            if not fig["peak_gear_load_N"] <= self.load_limit:
+                fails.append(
+                    f"peak gear load {fig['peak_load_factor']:.3g} W beyond the gear's limit "
+                    f"load {self.load_limit / self.W:.3g} W"
+                )
+            if self.rim_strike[i]:
+                fails.append("the hull rim struck the deck")
+        limits = {k.split(".", 1)[1]: float(v) for k, v in c.items() if k.startswith("limits.")}
+        limits["peak_load_factor"] = self.load_limit / self.W
+        return {"figures": fig, "limits": limits, "passed": not fails, "failures": fails}
+
+
+HISTORY = (
+    "t",
+    "height_m",
+    "feet_height_m",
+    "sink_rate_mps",
+    "lateral_speed_mps",
+    "tilt_deg",
+    "roll_rel_deg",
+    "pitch_rel_deg",
+    "deck_heave_m",
+    "phase",
+    "collective_rad",
+    "contact_force_N",
+    "x_deck_m",
+    "y_deck_m",
+)
+
+
+def record_history(h, t, r_d, v_d, Crel, gear_h, phase, collective, contact, spot_pos):
+    """Append one sample of N vehicles to the history lists ``h`` (keys HISTORY)."""
+    eul = euler_from_dcm_batch(Crel)  # body relative to the deck
+    tilt = np.arccos(np.clip(Crel[:, 2, 2], -1.0, 1.0))
+    h["t"].append(t)
+    h["height_m"].append(-r_d[:, 2].copy())
+    h["feet_height_m"].append(gear_h.copy())
+    h["sink_rate_mps"].append(v_d[:, 2].copy())
+    h["lateral_speed_mps"].append(np.hypot(v_d[:, 0], v_d[:, 1]))
+    h["tilt_deg"].append(np.degrees(tilt))
+    h["roll_rel_deg"].append(np.degrees(eul[:, 0]))
+    h["pitch_rel_deg"].append(np.degrees(eul[:, 1]))
+    h["deck_heave_m"].append(-spot_pos[:, 2].copy())
+    h["phase"].append(np.array(phase, copy=True))
+    h["collective_rad"].append(np.array(collective, dtype=float, copy=True))
+    h["contact_force_N"].append(np.array(contact, dtype=float, copy=True))
+    h["x_deck_m"].append(r_d[:, 0].copy())
+    h["y_deck_m"].append(r_d[:, 1].copy())
+
+
+def history_of(h, i):
+    """The history of vehicle i (arrays)."""
+    return {k: (np.asarray(v) if k == "t" else np.asarray(v)[:, i]) for k, v in h.items()}
+
+
+def report_text(report: dict) -> str:
+    """The landing report as a few lines of text."""
+    i, f, lim = report["inputs"], report["figures"], report["limits"]
+    head = (
+        f"deck landing: sea state {i['sea_state']}, wind over deck {i['wod_speed']:g} m/s "
+        f"from {i['wod_direction']:g} deg, seed {i['seed']}: "
+        + ("PASS" if report["passed"] else "FAIL")
+    )
+    if not f["touchdown"]:
+        return head + "\n  " + "\n  ".join(report["failures"])
+    lines = [
+        head,
+        f"  touchdown at {f['touchdown_time_s']:.2f} s"
+        + (" (forced: no quiescent deck within the wait)" if f["forced"] else ""),
+        f"  relative sink rate {f['sink_rate_mps']:.2f} m/s (limit {lim['sink_rate']:g})",
+        f"  speed along the deck {f['lateral_speed_mps']:.2f} m/s "
+        f"(limit {lim['lateral_speed']:g})",
+        f"  position error {f['position_error_m']:.2f} m (limit {lim['position_error']:g})",
+        f"  tilt relative to the deck {f['tilt_deg']:.1f} deg "
+        f"(limit {math.degrees(lim['attitude']):.0f}), yaw error {f['yaw_error_deg']:.1f} deg",
+        f"  peak gear load {f['peak_gear_load_N']:.0f} N = {f['peak_load_factor']:.2f} W "
+        f"(limit {lim['peak_load_factor']:.1f} W)",
+        f"  bounce {f['bounce_height_m'] * 100:.1f} cm ({f['bounces']} lift-offs), "
+        f"slide {f['slide_m'] * 100:.1f} cm, largest tilt on the deck "
+        f"{f['max_tilt_on_deck_deg']:.1f} deg, rim strike {'yes' if f['rim_strike'] else 'no'}",
+    ]
+    lines += [f"  failed: {x}" for x in report["failures"]]
+    return "\n".join(lines)
+
+
+def write_history_csv(path, hist):
+    """The time histories of one landing (history_of) as a CSV, one column per quantity."""
+    import csv
+
+    keys = list(HISTORY)
+    cols = [np.asarray(hist[k], dtype=float) for k in keys]
+    with open(path, "w", newline="", encoding="utf-8") as f:
+        w = csv.writer(f)
+        w.writerow(keys)
+        for row in zip(*cols):
+            w.writerow([f"{v:.6g}" for v in row])
