@@ -14,9 +14,11 @@ the deck relative to the deck at first contact, position error from the spot, ti
 relative to the deck, peak gear load, bounce, rim strike, slide and tip on the deck; pass or
 fail against the limits of config/landing.yaml, with the reasons.
 
-``fly_batch(cases)`` flies N landings in lock-step through the compiled batch kernels, each
-vehicle with its own environment row (its ship's deck plane and its wind), the autopilot
-vectorised across the vehicles.  ``fly(case)`` is one of them.
+``fly_batch(cases)`` flies N landings in lock-step through sim.engine (the compiled batch
+kernels), each vehicle with its own environment row (its ship's deck plane or the sea beyond
+the flight deck, and its wind), the autopilot vectorised across the vehicles.  ``fly(case)``
+is one of them.  The autopilot lives in control/deck_autopilot.py, the report in
+scenarios/landing_report.py (their names are re-exported here).
 """
 
 from __future__ import annotations

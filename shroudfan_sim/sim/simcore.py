@@ -35,8 +35,10 @@ Input rules (each refusal is counted in ``counters`` and returned as a short tex
   (``deck_stale`` is set and counted once per silence).  So the deck can move on at most
   one interval plus DECK_LATE_HOLD + DECK_STALE_DECAY / 2 seconds of its last velocity.
 
+The steps themselves (actuator rate limits and clamp, the compiled kernel, divergence) are
+sim.engine's, the deck-pose filtering sim.deck's (DeckTracker); SimCore schedules them.
 Divergence (the integration stops until reset) means a non-finite state or loads, or a
-physically absurd one (speed beyond ``ABSURD_SPEED_FACTOR`` x envelope.speed_max = 200 m/s,
+physically absurd one (speed beyond engine.ABSURD_SPEED_FACTOR x envelope.speed_max = 200 m/s,
 body rate beyond ``ABSURD_RATE_FACTOR`` x envelope.rate_max = 96 rad/s for the default
 vehicle); the non-finite state itself never stays in ``X`` (the last finite one is kept).
 Leaving the flight envelope (speed_max, rate_max) is only a diagnostic: ``beyond_envelope``
@@ -220,9 +222,6 @@ class SimCore:
         self.dt = 1.0 / self.rate
         self._check_initial()
         self.limits = self.vehicle.params.control_limits
-        self.rate_limits = np.asarray(
-            self.vehicle.params.values["controls.rate_limit"], dtype=float
-        )
         self.P = self._integrator_params()
         self.engine = Engine(self.vehicle, self.dt, self.P)
         self.deck = DeckTracker(
