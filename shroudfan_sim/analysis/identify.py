@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import least_squares
 
+from ..io.files import NotUtf8, TooLarge, read_text
 from ..model import params as prm
 from ..model.ground import tau_of
 from ..model.atmosphere import RHO0
@@ -105,20 +106,13 @@ def _number(txt, row, col):
 
 def _read_text(path):
     try:
-        with open(path, "rb") as f:
-            raw = f.read(MAX_BYTES + 1)
+        return read_text(path, MAX_BYTES).removeprefix("\ufeff")
     except OSError as exc:
         raise TableError(f"cannot read '{path}': {exc.strerror}") from None
-    if len(raw) > MAX_BYTES:
-        raise TableError(f"'{path}': larger than {MAX_BYTES // 2**20} MB; subsample the table")
-    try:
-        return raw.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        line = raw[: exc.start].count(b"\n") + 1
-        raise TableError(
-            f"'{path}': not UTF-8 text (byte 0x{raw[exc.start]:02x} on line {line}); "
-            f"save the table as UTF-8 CSV"
-        ) from None
+    except TooLarge as exc:
+        raise TableError(f"'{path}': {exc}; subsample the table") from None
+    except NotUtf8 as exc:
+        raise TableError(f"'{path}': {exc}; save the table as UTF-8 CSV") from None
 
 
 def read_table(path) -> Table:
