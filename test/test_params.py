@@ -102,3 +102,27 @@ def test_overrides_revalidate(params):
         params.with_overrides({"mass.weight": 0.0})
     tree = copy.deepcopy(params.tree)
     assert prm.from_tree(tree).P.tolist() == params.P.tolist()
+
+
+def test_schema_checks_name_their_range():
+    """The public checks carry the phrase of their error; a Field takes its check's phrase,
+    reads like the (key, unit, shape, check, what) tuple it is and validates alike."""
+    from shroudfan_sim.model import schema as sch
+
+    assert sch.within(0.0, 2.0).what == "in [0, 2]"
+    assert sch.open_interval(0.0, 0.6).what == "in (0, 0.6)"
+    assert sch.interval(0.0, np.pi, "(]").what == "in (0, pi]"
+    assert sch.fraction(1.0) and not sch.fraction(0.0)
+    assert sch.interval(0.0, 0.5, "[)")(0.0) and not sch.interval(0.0, 0.5, "[)")(0.5)
+    assert sch.integer_at_least(8)(8.0) and not sch.integer_at_least(8)(8.5)
+    f = sch.Field("a.b", "m", (2,), sch.positive)
+    key, unit, shape, check, what = f
+    assert (key, unit, shape, what) == ("a.b", "m", (2,), "> 0") and check is sch.positive
+    tree = {"a": {"b": {"value": [1.0, 2.0], "unit": "m", "source": "test"}}}
+    assert np.array_equal(sch.validate_leaves(tree, [f])["a.b"], [1.0, 2.0])
+    bad = sch.with_values(tree, {"a.b": np.array([1.0, -2.0])})
+    assert tree["a"]["b"]["value"] == [1.0, 2.0]  # the original is left alone
+    with pytest.raises(sch.ParameterError, match=r"'a\.b': non-physical .* \(must be > 0\)"):
+        sch.validate_leaves(bad, [f])
+    with pytest.raises(sch.ParameterError, match=r"missing key 'a\.c'"):
+        sch.with_values(tree, {"a.c": 1.0})

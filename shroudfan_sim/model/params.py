@@ -13,49 +13,35 @@ from __future__ import annotations
 
 import copy
 import math
-import os
-import sys
 from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
-import yaml
 
 from .atmosphere import G0, RHO0
 from .jit import njit
+from .schema import (
+    Check,
+    Field,
+    ParameterError,
+    config_file,
+    finite,
+    fraction,
+    integer_at_least,
+    nonneg,
+    open_interval,
+    positive,
+    read_yaml,
+    require_mapping,
+    sense,
+    validate_leaves,
+    with_values,
+    within,
+)
 from .slots import CONTROL_NAMES, N_GEAR, Layout, group, scalar
 
-
-class ParameterError(ValueError):
-    """A vehicle or node parameter is missing, mistyped or non-physical (message names the key)."""
-
-
-def _pos(x):
-    return x > 0.0
-
-
-def _nonneg(x):
-    return x >= 0.0
-
-
-def _any(x):
-    return math.isfinite(x)
-
-
-def _frac(x):
-    return 0.0 < x <= 1.0
-
-
-def _sense(x):
-    return x in (-1.0, 1.0)
-
-
-def _within(lo, hi):
-    return lambda x: lo <= x <= hi
-
-
-def _open(lo, hi):
-    return lambda x: lo < x < hi
+# kept until landing and campaign use the public names (model/schema.py)
+_any, _nonneg, _open, _pos = finite, nonneg, open_interval, positive
 
 
 @dataclass(frozen=True)
@@ -63,7 +49,7 @@ class Param:
     """One row of the parameter table.
 
     key: dotted YAML key (None for a packed quantity derived from other keys only);
-    unit, shape, check, what: the validation (``what`` describes ``check``);
+    unit, shape, check: the validation (its Field);
     packed: name of its slot(s) in P (None: used from Python only);
     derive: the packed value from the dict of validated values (default: the value itself);
     doc: what the packed slot holds, when it is not the YAML value.
@@ -72,23 +58,23 @@ class Param:
     key: str | None
     unit: str
     shape: tuple = ()
-    check: Callable | None = None
-    what: str = ""
+    check: Check | None = None
     packed: str | None = None
     derive: Callable | None = None
     doc: str = ""
+
+    @property
+    def field(self):
+        """The schema row of its YAML leaf."""
+        return Field(self.key, self.unit, self.shape, self.check)
 
     def packed_value(self, v):
         return self.derive(v) if self.derive is not None else v[self.key]
 
 
-def _p(key, unit, shape, check, what, packed=None, derive=None, doc=""):
-    return Param(key, unit, shape, check, what, packed, derive, doc)
-
-
 def _d(packed, unit, derive, doc, shape=()):
     """A packed quantity derived from other parameters (no YAML key of its own)."""
-    return Param(None, unit, shape, None, "", packed, derive, doc)
+    return Param(None, unit, shape, None, packed, derive, doc)
 
 
 def _radius(v):
@@ -100,33 +86,30 @@ def _omega(v):
 
 
 _HULL_GE_LETTERS = "ABCDEGHLNPQRSTUV"
-FINITE = (_any, "finite")
 PARAMETERS = (
     [
-        _p("geometry.overall_diameter", "m", (), _pos, "> 0", "D"),
+        Param("geometry.overall_diameter", "m", (), positive, "D"),
         _d(
             "S",
             "m^2",
             lambda v: math.pi * v["geometry.overall_diameter"] ** 2 / 4.0,
             "hull reference area pi D^2 / 4",
         ),
-        _p("geometry.rotor_diameter", "m", (), _pos, "> 0", "R", _radius, "rotor radius d / 2"),
-        _p(
+        Param("geometry.rotor_diameter", "m", (), positive, "R", _radius, "rotor radius d / 2"),
+        Param(
             "geometry.hub_diameter",
             "m",
             (),
-            _pos,
-            "> 0",
+            positive,
             "e_hub",
             lambda v: 0.5 * v["geometry.hub_diameter"] / _radius(v),
             "blade root cut-out e (in R)",
         ),
-        _p(
+        Param(
             "geometry.rotor_separation",
             "m",
             (),
-            _nonneg,
-            ">= 0",
+            nonneg,
             "z_upper",
             lambda v: v["geometry.disk_offset_z"] - 0.5 * v["geometry.rotor_separation"],
             "upper hub z, body axes (m)",
@@ -137,64 +120,60 @@ PARAMETERS = (
             lambda v: v["geometry.disk_offset_z"] + 0.5 * v["geometry.rotor_separation"],
             "lower hub z, body axes",
         ),
-        _p("geometry.disk_offset_z", "m", (), *FINITE),
-        _p("geometry.rim_radius", "m", (), _pos, "> 0", "rim_r"),
-        _p("geometry.rim_offset_z", "m", (), *FINITE, "rim_z"),
-        _p(
+        Param("geometry.disk_offset_z", "m", (), finite),
+        Param("geometry.rim_radius", "m", (), positive, "rim_r"),
+        Param("geometry.rim_offset_z", "m", (), finite, "rim_z"),
+        Param(
             "mass.weight",
             "N",
             (),
-            _pos,
-            "> 0",
+            positive,
             "mass",
             lambda v: v["mass.weight"] / G0,
             "mass (kg)",
         ),
-        _p("mass.Ix", "kg m^2", (), _pos, "> 0", "Ix"),
-        _p("mass.Iy", "kg m^2", (), _pos, "> 0", "Iy"),
-        _p("mass.Iz", "kg m^2", (), _pos, "> 0", "Iz"),
-        _p("mass.Ixz", "kg m^2", (), *FINITE, "Ixz"),
-        _p(
+        Param("mass.Ix", "kg m^2", (), positive, "Ix"),
+        Param("mass.Iy", "kg m^2", (), positive, "Iy"),
+        Param("mass.Iz", "kg m^2", (), positive, "Iz"),
+        Param("mass.Ixz", "kg m^2", (), finite, "Ixz"),
+        Param(
             "propulsion.rotor_speed",
             "rpm",
             (),
-            _pos,
-            "> 0",
+            positive,
             "omega",
             _omega,
             "rotor speed Omega (rad/s)",
         ),
-        _p("propulsion.engine_count", "1", (), _pos, "> 0"),
-        _p("propulsion.engine_power", "W", (), _pos, "> 0"),
-        _p("propulsion.transmission_efficiency", "1", (), _frac, "in (0, 1]"),
-        _p(
+        Param("propulsion.engine_count", "1", (), positive),
+        Param("propulsion.engine_power", "W", (), positive),
+        Param("propulsion.transmission_efficiency", "1", (), fraction),
+        Param(
             "rotor.blades_per_rotor",
             "1",
             (),
-            lambda x: x >= 2 and float(x).is_integer(),
-            "integer >= 2",
+            integer_at_least(2),
         ),
-        _p(
+        Param(
             "rotor.chord",
             "m",
             (),
-            _pos,
-            "> 0",
+            positive,
             "sigma",
             lambda v: v["rotor.blades_per_rotor"] * v["rotor.chord"] / (math.pi * _radius(v)),
             "solidity N c / (pi R)",
         ),
-        _p("rotor.twist", "rad", (), _open(-0.7, 0.7), "|twist| < 0.7 rad", "twist"),
-        _p("rotor.collective_reference_station", "1", (), _frac, "in (0, 1]", "r_ref"),
-        _p("rotor.lift_slope", "1/rad", (), _open(0.0, 7.0), "in (0, 7)", "a"),
-        _p("rotor.cd0", "1", (), _nonneg, ">= 0", "cd0"),
-        _p("rotor.cd2", "1/rad^2", (), _nonneg, ">= 0", "cd2"),
-        _p("rotor.stall_angle", "rad", (), _open(0.0, 0.6), "in (0, 0.6)", "stall"),
-        _p("rotor.lift_linear_limit", "rad", (), _open(0.0, 0.6), "in (0, 0.6)", "a_lin"),
-        _p("rotor.lift_saturation_width", "rad", (), _open(0.0, 0.6), "in (0, 0.6)", "a_sat"),
-        _p("rotor.post_stall_drag", "1/rad^2", (), _nonneg, ">= 0", "cd_ps"),
-        _p("rotor.upper_rotor_sense", "1", (), _sense, "+1 or -1", "sense_upper"),
-        _p("rotor.inflow_skew_gain", "1", (), _within(0.0, 2.0), "in [0, 2]", "skew"),
+        Param("rotor.twist", "rad", (), open_interval(-0.7, 0.7, "|twist| < 0.7 rad"), "twist"),
+        Param("rotor.collective_reference_station", "1", (), fraction, "r_ref"),
+        Param("rotor.lift_slope", "1/rad", (), open_interval(0.0, 7.0), "a"),
+        Param("rotor.cd0", "1", (), nonneg, "cd0"),
+        Param("rotor.cd2", "1/rad^2", (), nonneg, "cd2"),
+        Param("rotor.stall_angle", "rad", (), open_interval(0.0, 0.6), "stall"),
+        Param("rotor.lift_linear_limit", "rad", (), open_interval(0.0, 0.6), "a_lin"),
+        Param("rotor.lift_saturation_width", "rad", (), open_interval(0.0, 0.6), "a_sat"),
+        Param("rotor.post_stall_drag", "1/rad^2", (), nonneg, "cd_ps"),
+        Param("rotor.upper_rotor_sense", "1", (), sense, "sense_upper"),
+        Param("rotor.inflow_skew_gain", "1", (), within(0.0, 2.0), "skew"),
         # hover inflow ratio of the design weight on the rotor disk (momentum theory,
         # ISA sea level)
         _d(
@@ -206,98 +185,96 @@ PARAMETERS = (
             ),
             "hover inflow ratio of the design weight, sea level",
         ),
-        _p("shroud.inplane_velocity_gain", "1", (), _within(-1.0, 1.0), "in [-1, 1]", "ks_xy"),
-        _p("shroud.axial_velocity_gain", "1", (), _within(-1.0, 1.0), "in [-1, 1]", "ks_z"),
-        _p("shroud.image_inplane_factor", "1", (), _within(0.0, 1.0), "in [0, 1]", "ks_img"),
+        Param("shroud.inplane_velocity_gain", "1", (), within(-1.0, 1.0), "ks_xy"),
+        Param("shroud.axial_velocity_gain", "1", (), within(-1.0, 1.0), "ks_z"),
+        Param("shroud.image_inplane_factor", "1", (), within(0.0, 1.0), "ks_img"),
         _d(
             "shrouded", "1", lambda v: 1.0, "1 with the hull, 0 for the free rotors (free_rotor())"
         ),
-        _p("rotor_ground.image_strength", "1", (3,), *FINITE, "g_img"),
-        _p(
+        Param("rotor_ground.image_strength", "1", (3,), finite, "g_img"),
+        Param(
             "rotor_ground.image_saturation",
             "1",
             (2,),
-            _frac,
-            "in (0, 1]",
+            fraction,
             "g_sat",
             doc="knee g_k and bound g_max of the image strength's smooth saturation",
         ),
-        _p("rotor_ground.velocity_image", "1", (3,), *FINITE, "g_vel"),
-        _p("rotor_ground.dynamic_gain", "1", (), _nonneg, ">= 0", "g_dyn"),
-        _p("rotor_ground.dynamic_series", "1", (3,), *FINITE, "g_dyn_s"),
-        _p("rotor_ground.shroud_image_factor", "1", (), _nonneg, ">= 0", "shroud_img"),
+        Param("rotor_ground.velocity_image", "1", (3,), finite, "g_vel"),
+        Param("rotor_ground.dynamic_gain", "1", (), nonneg, "g_dyn"),
+        Param("rotor_ground.dynamic_series", "1", (3,), finite, "g_dyn_s"),
+        Param("rotor_ground.shroud_image_factor", "1", (), nonneg, "shroud_img"),
     ]
     + [
-        _p(f"hull.{n}", "1", (), *FINITE, n)
+        Param(f"hull.{n}", "1", (), finite, n)
         for n in ("X1", "X2", "Z0", "Z1", "Z21", "Z22", "M1", "M2")
     ]
     + [
-        _p("hull.speed_regularisation", "m/s", (), _pos, "> 0", "v_reg"),
-        _p(
+        Param("hull.speed_regularisation", "m/s", (), positive, "v_reg"),
+        Param(
             "hull.momentum_drag",
             "1",
             (),
-            _within(0.0, 2.0),
-            "in [0, 2]",
+            within(0.0, 2.0),
             "k_mdrag",
             doc="factor of the through-flow's momentum drag -mdot (u, v) (0: the paper's form)",
         ),
-        _p(
+        Param(
             "hull.duct_lift_power",
             "1",
             (),
-            _within(0.0, 1.0),
-            "in [0, 1]",
+            within(0.0, 1.0),
             "k_dpow",
             doc="factor of the duct-lift induced power T_duct w_D (0: the paper's form)",
         ),
     ]
-    + [_p(f"hull.rotary.{n}", "1", (2,), *FINITE, n) for n in ("M11", "M33", "K11", "K12", "K33")]
-    + [_p("hull.ground." + c, "1", (3, 3), *FINITE, "ge_" + c) for c in _HULL_GE_LETTERS]
     + [
-        _p("hull.ground.chi", "1", (4,), *FINITE, "chi"),
+        Param(f"hull.rotary.{n}", "1", (2,), finite, n)
+        for n in ("M11", "M33", "K11", "K12", "K33")
     ]
-    + [_p("controls." + n, "rad", (2,), *FINITE) for n in CONTROL_NAMES]
+    + [Param("hull.ground." + c, "1", (3, 3), finite, "ge_" + c) for c in _HULL_GE_LETTERS]
     + [
-        _p("controls.rate_limit", "rad/s", (4,), _pos, "> 0"),
-        _p("contact.gear_points", "m", (N_GEAR, 3), *FINITE, "gear"),
+        Param("hull.ground.chi", "1", (4,), finite, "chi"),
+    ]
+    + [Param("controls." + n, "rad", (2,), finite) for n in CONTROL_NAMES]
+    + [
+        Param("controls.rate_limit", "rad/s", (4,), positive),
+        Param("contact.gear_points", "m", (N_GEAR, 3), finite, "gear"),
         _d(
             "n_gear",
             "1",
             lambda v: float(len(v["contact.gear_points"])),
             "number of landing-gear feet",
         ),
-        _p("contact.gear_stiffness", "N/m", (), _pos, "> 0", "gear_k"),
-        _p("contact.gear_damping", "N s/m", (), _nonneg, ">= 0", "gear_c"),
-        _p("contact.rim_stiffness", "N/m", (), _pos, "> 0", "rim_k"),
-        _p("contact.rim_damping", "N s/m", (), _nonneg, ">= 0", "rim_c"),
-        _p("contact.friction", "1", (), _nonneg, ">= 0", "mu"),
-        _p("contact.slip_velocity", "m/s", (), _pos, "> 0", "v_slip"),
-        _p(
+        Param("contact.gear_stiffness", "N/m", (), positive, "gear_k"),
+        Param("contact.gear_damping", "N s/m", (), nonneg, "gear_c"),
+        Param("contact.rim_stiffness", "N/m", (), positive, "rim_k"),
+        Param("contact.rim_damping", "N s/m", (), nonneg, "rim_c"),
+        Param("contact.friction", "1", (), nonneg, "mu"),
+        Param("contact.slip_velocity", "m/s", (), positive, "v_slip"),
+        Param(
             "contact.tangential_stiffness_ratio",
             "1",
             (),
-            _within(0.0, 10.0),
-            "in [0, 10]",
+            within(0.0, 10.0),
             "kt_ratio",
         ),
-        _p("envelope.h_over_r_min", "1", (), _pos, "> 0", "hr_min"),
-        _p("envelope.speed_max", "m/s", (), _pos, "> 0", "v_max"),
-        _p("envelope.rate_max", "rad/s", (), _pos, "> 0", "rate_max"),
-        _p("envelope.identified_k_max", "1", (), _pos, "> 0", "id_k_max"),
-        _p(
+        Param("envelope.h_over_r_min", "1", (), positive, "hr_min"),
+        Param("envelope.speed_max", "m/s", (), positive, "v_max"),
+        Param("envelope.rate_max", "rad/s", (), positive, "rate_max"),
+        Param("envelope.identified_k_max", "1", (), positive, "id_k_max"),
+        Param(
             "envelope.identified_alpha",
             "rad",
             (2,),
-            _within(-1.6, 1.6),
-            "in [-pi/2, pi/2]",
+            within(-1.6, 1.6, "in [-pi/2, pi/2]"),
             "id_alpha",
         ),
     ]
 )
 
-# (dotted key, unit, shape, check, description of the check) of every YAML leaf
-SCHEMA = [(p.key, p.unit, p.shape, p.check, p.what) for p in PARAMETERS if p.key is not None]
+# the schema row (Field) of every YAML leaf
+SCHEMA = [p.field for p in PARAMETERS if p.key is not None]
 
 
 def _components(shape):
@@ -337,40 +314,6 @@ def gear_point(P, i):
     """Body-axes position (m) of landing-gear foot i."""
     b = PI.gear + 3 * i
     return P[b], P[b + 1], P[b + 2]
-
-
-def _get(tree, dotted):
-    node = tree
-    for part in dotted.split("."):
-        if not isinstance(node, dict) or part not in node:
-            raise ParameterError(f"missing key '{dotted}'")
-        node = node[part]
-    return node
-
-
-def _set(tree, dotted, value):
-    parts = dotted.split(".")
-    node = tree
-    for part in parts[:-1]:
-        node = node[part]
-    node[parts[-1]]["value"] = value
-
-
-def _as_array(key, raw, shape):
-    def bad(msg):
-        return ParameterError(f"'{key}': {msg}")
-
-    if shape == ():
-        if isinstance(raw, bool) or not isinstance(raw, (int, float)):
-            raise bad(f"expected a number, got {type(raw).__name__}")
-        return np.float64(raw)
-    try:
-        arr = np.array(raw, dtype=float)
-    except (TypeError, ValueError):
-        raise bad(f"expected a numeric table of shape {shape}") from None
-    if arr.shape != shape:
-        raise bad(f"expected shape {shape}, got {arr.shape}")
-    return arr
 
 
 @dataclass
@@ -414,11 +357,7 @@ class VehicleParams:
 
     def with_overrides(self, overrides: dict) -> "VehicleParams":
         """A copy with dotted keys replaced (values in the YAML's units), re-validated."""
-        tree = copy.deepcopy(self.tree)
-        for key, value in overrides.items():
-            _get(tree, key)
-            _set(tree, key, value.tolist() if isinstance(value, np.ndarray) else value)
-        return from_tree(tree, self.path)
+        return from_tree(with_values(self.tree, overrides), self.path)
 
 
 def _pack(v):
@@ -435,35 +374,9 @@ def _pack(v):
     return P
 
 
-def validate_leaves(tree, schema):
-    """{dotted key: value} of the ``{value, unit, source}`` leaves a schema names (rows
-    (key, unit, shape, check, what)): each present, with its unit and a source, of its
-    shape, finite and passing its check; a ParameterError names the key otherwise.  The
-    vehicle file and config/ship.yaml are both read with it."""
-    values = {}
-    for key, unit, shape, check, what in schema:
-        leaf = _get(tree, key)
-        if not isinstance(leaf, dict) or "value" not in leaf:
-            raise ParameterError(f"'{key}': expected a mapping with 'value', 'unit' and 'source'")
-        for need in ("unit", "source"):
-            if need not in leaf or not str(leaf[need]).strip():
-                raise ParameterError(f"'{key}': missing '{need}'")
-        if str(leaf["unit"]).strip() != unit:
-            raise ParameterError(f"'{key}': unit must be '{unit}', got '{leaf['unit']}'")
-        arr = _as_array(key, leaf["value"], shape)
-        flat = np.atleast_1d(arr).ravel()
-        if not np.all(np.isfinite(flat)):
-            raise ParameterError(f"'{key}': value must be finite")
-        if not all(check(float(x)) for x in flat):
-            raise ParameterError(f"'{key}': non-physical value {leaf['value']!r} (must be {what})")
-        values[key] = arr
-    return values
-
-
 def from_tree(tree, path=None) -> VehicleParams:
     """Validate a parsed YAML tree and pack it."""
-    if not isinstance(tree, dict):
-        raise ParameterError("the vehicle file must be a mapping at its top level")
+    require_mapping(tree, "vehicle file")
     values = validate_leaves(tree, SCHEMA)
     # cross-checks between keys
     if values["geometry.hub_diameter"] >= values["geometry.rotor_diameter"]:
@@ -488,45 +401,9 @@ def from_tree(tree, path=None) -> VehicleParams:
     return VehicleParams(tree=tree, values=values, P=_pack(values), path=path)
 
 
-def config_file(name: str) -> str:
-    """config/<name> of the source tree, of the ROS install (ament share directory) or of a
-    pip install (sys.prefix/share), in that order."""
-    here = os.path.dirname(os.path.abspath(__file__))
-    candidates = [os.path.join(here, "..", "..", "config", name)]
-    try:  # installed as a ROS package
-        from ament_index_python.packages import get_package_share_directory
-
-        candidates.append(
-            os.path.join(get_package_share_directory("shroudfan_sim"), "config", name)
-        )
-    except Exception:  # noqa: BLE001 - ament index absent or package not installed there
-        pass
-    # pip install: data_files land in <prefix>/share/shroudfan_sim
-    candidates.append(os.path.join(sys.prefix, "share", "shroudfan_sim", "config", name))
-    for c in candidates:
-        if os.path.isfile(c):
-            return os.path.normpath(c)
-    raise ParameterError(f"config/{name} not found next to the package nor in its share directory")
-
-
 def default_config_path() -> str:
     """The default vehicle file, config/vehicle.yaml (see config_file)."""
     return config_file("vehicle.yaml")
-
-
-def read_yaml(path, what):
-    """The parsed YAML of a configuration file; a one-line ParameterError naming ``what``
-    and the path when it cannot be read or parsed (every config/ file is read with it)."""
-    try:
-        with open(path, encoding="utf-8") as f:
-            return yaml.safe_load(f)
-    except OSError as exc:
-        raise ParameterError(f"cannot read {what} '{path}': {exc.strerror}") from None
-    except UnicodeDecodeError:
-        raise ParameterError(f"{what} '{path}': not a text (UTF-8) YAML file") from None
-    except yaml.YAMLError as exc:
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise ParameterError(f"{what} '{path}' is not valid YAML: {first}") from None
 
 
 def load(path: str | None = None, override: str | None = None) -> VehicleParams:

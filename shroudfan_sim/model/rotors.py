@@ -323,6 +323,21 @@ def solve_regime(b0, b1, b2, mu2, gz):
 
 
 @njit_inline
+def stall_lift(P, al, ex):
+    """Post-stall lift coefficient of a blade section at angle of attack al, ex = |al| -
+    alpha_lin > 0 past the linear range: Cl = sgn(alpha) a (alpha_lin + w tanh(ex / w))
+    (saturating at Cl_max, continuous in value and slope with the linear lift a alpha at
+    alpha_lin; rotor.lift_saturation_width w, sources in config/vehicle.yaml).
+    Returns (Cl, tanh(ex / w)) (the tanh for the slope d Cl / d alpha = a (1 - tanh^2))."""
+    w = P[PI.a_sat]
+    t = math.tanh(ex / w)
+    cl = P[PI.a] * (P[PI.a_lin] + w * t)
+    if al < 0.0:
+        cl = -cl
+    return cl, t
+
+
+@njit_inline
 def section(P, th, UT, UP):
     """Lift and in-plane force of a blade section (coefficient form, before sigma/2):
     linear lift dL ~ a (theta U_T^2 - U_P U_T) = a alpha U_T^2 up to |alpha| = alpha_lin, then
@@ -340,10 +355,7 @@ def section(P, th, UT, UP):
         aoa = abs(al)
         e = aoa - P[PI.a_lin]
         if e > 0.0:
-            w = P[PI.a_sat]
-            cl = a * (P[PI.a_lin] + w * math.tanh(e / w))
-            if al < 0.0:
-                cl = -cl
+            cl = stall_lift(P, al, e)[0]
             cd = P[PI.cd0] + P[PI.cd2] * al * al + P[PI.cd_ps] * e * e
             lift = cl * UT * UT
             tang = cd * UT * UT + cl * UT * UP
@@ -438,7 +450,7 @@ def _stalled_residual_slope(P, pts, e, lam, dyn, vz, mu2, gz):
     dU_T = bT, dU_P = bP; past alpha_lin d Cl = a (1 - tanh^2) d alpha, d alpha =
     -(bP U_T - U_P bT) / U_T^2), for the Newton steps of solve_regime_newton."""
     half = 0.5 * (1.0 - e)
-    a, a_lin, w = P[PI.a], P[PI.a_lin], P[PI.a_sat]
+    a, a_lin = P[PI.a], P[PI.a_lin]
     ct = 0.0
     dct = 0.0
     for j in range(2):
@@ -456,10 +468,7 @@ def _stalled_residual_slope(P, pts, e, lam, dyn, vz, mu2, gz):
                     al = th - UP / UT
                     ex = abs(al) - a_lin
                     if ex > 0.0:
-                        t = math.tanh(ex / w)
-                        cl = a * (a_lin + w * t)
-                        if al < 0.0:
-                            cl = -cl
+                        cl, t = stall_lift(P, al, ex)
                         lift = cl * UT * UT
                         # d alpha U_T^2 = (U_P bT - bP U_T), U_P / U_T = th - alpha
                         dlift = (a * (1.0 - t * t) * ((th - al) * bT - bP) + 2.0 * cl * bT) * UT

@@ -15,7 +15,7 @@ the noise of another) and follows one pattern (``Sensor``):
 ``enabled=False`` gives a sensor that never measures; ``noise=False`` a perfect one (no white
 noise, no bias).  Axes are the model's (body FRD, inertial NED); the ROS node converts to
 REP 103.  Parameters: config/sensors.yaml ({value, unit, source} leaves, validated by
-params.validate_leaves; ``load_config(path, overrides)``).
+schema.validate_leaves; ``load_config(path, overrides)``).
 
 Sensors and outputs (per vehicle row):
 
@@ -44,23 +44,25 @@ Sensors and outputs (per vehicle row):
 
 from __future__ import annotations
 
-import copy
 import math
 import os
 from collections import deque
 
 import numpy as np
 
-from ..model.params import (
+from ..model.schema import (
+    Field,
     ParameterError,
-    _any,
-    _get,
-    _nonneg,
-    _pos,
-    _set,
     config_file,
+    finite,
+    interval,
+    nonneg,
+    positive,
     read_yaml,
+    require_mapping,
     validate_leaves,
+    with_values,
+    within,
 )
 from ..model.frames import quat_canonical, quat_conj, quat_from_rotvec, quat_mul, quat_to_dcm_batch
 from ..model.slots import ENV, GROUND, OUT, STATE
@@ -80,65 +82,51 @@ WGS84_B = WGS84_A * (1.0 - WGS84_F)
 WGS84_E2 = WGS84_F * (2.0 - WGS84_F)
 
 
-def _rate(x):
-    return 0.0 < x <= 10000.0
+RATE = interval(0.0, 10000.0, "(]")  # Hz, a sensor's sample rate
+LATENCY = within(0.0, 10.0)  # s, a sensor's delivery delay
 
-
-def _latency(x):
-    return 0.0 <= x <= 10.0
-
-
-def _angle(x):
-    return 0.0 <= x <= math.pi
-
-
-# (dotted key, unit, shape, check, what the check is)
 SCHEMA = [
-    ("imu.rate", "Hz", (), _rate, "in (0, 10000]"),
-    ("imu.latency", "s", (), _latency, "in [0, 10]"),
-    ("imu.gyro_noise_density", "rad/s/sqrt(Hz)", (), _nonneg, ">= 0"),
-    ("imu.gyro_bias_random_walk", "rad/s/sqrt(s)", (), _nonneg, ">= 0"),
-    ("imu.gyro_turn_on_bias", "rad/s", (), _nonneg, ">= 0"),
-    ("imu.accel_noise_density", "m/s^2/sqrt(Hz)", (), _nonneg, ">= 0"),
-    ("imu.accel_bias_random_walk", "m/s^2/sqrt(s)", (), _nonneg, ">= 0"),
-    ("imu.accel_turn_on_bias", "m/s^2", (), _nonneg, ">= 0"),
-    ("range.rate", "Hz", (), _rate, "in (0, 10000]"),
-    ("range.latency", "s", (), _latency, "in [0, 10]"),
-    ("range.range_min", "m", (), _nonneg, ">= 0"),
-    ("range.range_max", "m", (), _pos, "> 0"),
-    ("range.field_of_view", "rad", (), _angle, "in [0, pi]"),
-    ("range.max_incidence", "rad", (), lambda x: 0.0 <= x <= 0.5 * math.pi, "in [0, pi/2]"),
-    ("range.noise", "m", (), _nonneg, ">= 0"),
-    ("range.turn_on_bias", "m", (), _nonneg, ">= 0"),
-    ("range.resolution", "m", (), _nonneg, ">= 0"),
-    ("range.mount", "m", (3,), _any, "finite"),
-    ("fix.rate", "Hz", (), _rate, "in (0, 10000]"),
-    ("fix.latency", "s", (), _latency, "in [0, 10]"),
-    ("fix.origin", "deg, deg, m", (3,), _any, "finite"),
-    ("fix.horizontal_error", "m", (), _nonneg, ">= 0"),
-    ("fix.vertical_error", "m", (), _nonneg, ">= 0"),
-    ("fix.correlation_time", "s", (), _pos, "> 0"),
-    ("fix.horizontal_noise", "m", (), _nonneg, ">= 0"),
-    ("fix.vertical_noise", "m", (), _nonneg, ">= 0"),
-    ("deck_relative.rate", "Hz", (), _rate, "in (0, 10000]"),
-    ("deck_relative.latency", "s", (), _latency, "in [0, 10]"),
-    ("deck_relative.position_error", "m", (), _nonneg, ">= 0"),
-    ("deck_relative.correlation_time", "s", (), _pos, "> 0"),
-    ("deck_relative.position_noise", "m", (), _nonneg, ">= 0"),
-    ("deck_relative.attitude_noise", "rad", (), _nonneg, ">= 0"),
+    Field("imu.rate", "Hz", (), RATE),
+    Field("imu.latency", "s", (), LATENCY),
+    Field("imu.gyro_noise_density", "rad/s/sqrt(Hz)", (), nonneg),
+    Field("imu.gyro_bias_random_walk", "rad/s/sqrt(s)", (), nonneg),
+    Field("imu.gyro_turn_on_bias", "rad/s", (), nonneg),
+    Field("imu.accel_noise_density", "m/s^2/sqrt(Hz)", (), nonneg),
+    Field("imu.accel_bias_random_walk", "m/s^2/sqrt(s)", (), nonneg),
+    Field("imu.accel_turn_on_bias", "m/s^2", (), nonneg),
+    Field("range.rate", "Hz", (), RATE),
+    Field("range.latency", "s", (), LATENCY),
+    Field("range.range_min", "m", (), nonneg),
+    Field("range.range_max", "m", (), positive),
+    Field("range.field_of_view", "rad", (), within(0.0, math.pi)),
+    Field("range.max_incidence", "rad", (), within(0.0, 0.5 * math.pi, "in [0, pi/2]")),
+    Field("range.noise", "m", (), nonneg),
+    Field("range.turn_on_bias", "m", (), nonneg),
+    Field("range.resolution", "m", (), nonneg),
+    Field("range.mount", "m", (3,), finite),
+    Field("fix.rate", "Hz", (), RATE),
+    Field("fix.latency", "s", (), LATENCY),
+    Field("fix.origin", "deg, deg, m", (3,), finite),
+    Field("fix.horizontal_error", "m", (), nonneg),
+    Field("fix.vertical_error", "m", (), nonneg),
+    Field("fix.correlation_time", "s", (), positive),
+    Field("fix.horizontal_noise", "m", (), nonneg),
+    Field("fix.vertical_noise", "m", (), nonneg),
+    Field("deck_relative.rate", "Hz", (), RATE),
+    Field("deck_relative.latency", "s", (), LATENCY),
+    Field("deck_relative.position_error", "m", (), nonneg),
+    Field("deck_relative.correlation_time", "s", (), positive),
+    Field("deck_relative.position_noise", "m", (), nonneg),
+    Field("deck_relative.attitude_noise", "rad", (), nonneg),
 ]
 
 
 def config_from_tree(tree, overrides=None) -> dict:
     """{dotted key: value} of a parsed sensors tree, with ``overrides`` ({dotted key: value in
     the file's unit}) applied first; a ParameterError names a bad or unknown key."""
-    if not isinstance(tree, dict):
-        raise ParameterError("the sensors file must be a mapping at its top level")
+    require_mapping(tree, "sensors file")
     if overrides:
-        tree = copy.deepcopy(tree)
-        for key, value in overrides.items():
-            _get(tree, key)  # names an unknown key
-            _set(tree, key, value.tolist() if isinstance(value, np.ndarray) else value)
+        tree = with_values(tree, overrides)
     values = validate_leaves(tree, SCHEMA)
     if not values["range.range_min"] < values["range.range_max"]:
         raise ParameterError("'range.range_min': must be smaller than range.range_max")

@@ -40,73 +40,86 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.atmosphere import G0 as G  # m/s^2, standard gravity
-from ..model.params import (
+from ..model.schema import (
+    Field,
     ParameterError,
-    _any as _finite,
-    _get,
-    _nonneg,
-    _pos,
-    _set,
     config_file,
+    finite,
+    integer_at_least,
+    interval,
+    nonneg,
+    open_interval,
+    positive,
     read_yaml,
+    require_mapping,
     validate_leaves,
+    with_values,
+    within,
 )
 from ..model.frames import euler_to_dcm_batch
 from ..model.slots import GROUND
 
-KNOT = 1852.0 / 3600.0
+KNOT = 1852.0 / 3600.0  # m/s per knot (the international nautical mile, 1852 m, per hour)
+
+# the default ship: sea state code, speed (m/s), waves off the bow (rad), seed; Ship's
+# defaults and ship_node's
+SHIP_DEFAULTS = {
+    "sea_state": 4,
+    "speed": 10.0 * KNOT,
+    "wave_from_relative": math.pi / 4,
+    "seed": 0,
+}
 
 # ----------------------------------------------------------------------------------------
 # configuration (config/ship.yaml): {value, unit, source} leaves, schema-checked
 
 
-# (dotted key, unit, shape, check, what the check is)
 SCHEMA = [
-    ("sea_states.significant_height", "m", (10,), _nonneg, ">= 0"),
-    ("sea_states.modal_period", "s", (10,), _pos, "> 0"),
-    ("spectrum.jonswap_gamma", "1", (), lambda x: 1.0 <= x <= 10.0, "in [1, 10]"),
-    ("spectrum.jonswap_sigma", "1", (2,), lambda x: 0.0 < x < 0.5, "in (0, 0.5)"),
-    ("spectrum.frequency_range", "1", (2,), _pos, "> 0"),
-    ("spectrum.components", "1", (), lambda x: x >= 8 and float(x).is_integer(), "integer >= 8"),
-    ("spectrum.spreading_exponent", "1", (), lambda x: 0.0 <= x <= 100.0, "in [0, 100]"),
-    ("hull.length", "m", (), _pos, "> 0"),
-    ("hull.beam", "m", (), _pos, "> 0"),
-    ("hull.draft", "m", (), _pos, "> 0"),
-    ("hull.cg_height", "m", (), _finite, "finite"),
-    ("hull.metacentric_height", "m", (), _pos, "> 0"),
-    ("motion.heave_period", "s", (), _pos, "> 0"),
-    ("motion.heave_damping", "1", (), lambda x: 0.0 < x < 2.0, "in (0, 2)"),
-    ("motion.pitch_period", "s", (), _pos, "> 0"),
-    ("motion.pitch_damping", "1", (), lambda x: 0.0 < x < 2.0, "in (0, 2)"),
-    ("motion.roll_period", "s", (), _pos, "> 0"),
-    ("motion.roll_damping", "1", (), lambda x: 0.0 < x < 2.0, "in (0, 2)"),
-    ("motion.roll_wave_slope_factor", "1", (), lambda x: 0.0 <= x <= 1.5, "in [0, 1.5]"),
-    ("motion.surge_gain", "1", (), lambda x: 0.0 <= x <= 2.0, "in [0, 2]"),
-    ("motion.sway_gain", "1", (), lambda x: 0.0 <= x <= 2.0, "in [0, 2]"),
-    ("motion.yaw_gain", "1", (), lambda x: 0.0 <= x <= 2.0, "in [0, 2]"),
-    ("deck.spot", "m", (3,), _finite, "finite"),
-    ("deck.hangar_face", "m", (), _finite, "finite"),
-    ("deck.aft_edge", "m", (), _finite, "finite"),
-    ("deck.width", "m", (), _pos, "> 0"),
-    ("deck.hangar_height", "m", (), _pos, "> 0"),
-    ("deck.hangar_width", "m", (), _pos, "> 0"),
-    ("wind.reference_height", "m", (), _pos, "> 0"),
-    ("wind.charnock", "1", (), lambda x: 0.0 < x < 0.1, "in (0, 0.1)"),
-    ("wind.von_karman_constant", "1", (), lambda x: 0.3 < x < 0.5, "in (0.3, 0.5)"),
-    ("wind.power_law_exponent", "1", (), lambda x: 0.0 <= x < 0.5, "in [0, 0.5)"),
-    ("wind.turbulence_intensity_factor", "1", (), _nonneg, ">= 0"),
-    ("wind.min_airspeed", "m/s", (), _pos, "> 0"),
-    ("wind.min_height", "m", (), _pos, "> 0"),
-    ("airwake.recirculation_length", "1", (), _pos, "> 0"),
-    ("airwake.velocity_deficit", "1", (), lambda x: 0.0 <= x <= 1.5, "in [0, 1.5]"),
-    ("airwake.recovery_length", "1", (), _pos, "> 0"),
-    ("airwake.downwash", "1", (), lambda x: -1.0 <= x <= 1.0, "in [-1, 1]"),
-    ("airwake.turbulence_intensity", "1", (), lambda x: 0.0 <= x <= 1.0, "in [0, 1]"),
-    ("airwake.shear_layer_spreading", "1", (), lambda x: 0.0 < x < 1.0, "in (0, 1)"),
-    ("airwake.initial_thickness", "1", (), _pos, "> 0"),
-    ("airwake.edge_width", "1", (), _pos, "> 0"),
-    ("airwake.scale_length", "1", (), _pos, "> 0"),
-    ("airwake.max_relative_angle", "rad", (), lambda x: 0.0 < x <= math.pi, "in (0, pi]"),
+    Field("sea_states.significant_height", "m", (10,), nonneg),
+    Field("sea_states.modal_period", "s", (10,), positive),
+    Field("spectrum.jonswap_gamma", "1", (), within(1.0, 10.0)),
+    Field("spectrum.jonswap_sigma", "1", (2,), open_interval(0.0, 0.5)),
+    Field("spectrum.frequency_range", "1", (2,), positive),
+    Field("spectrum.components", "1", (), integer_at_least(8)),
+    Field("spectrum.spreading_exponent", "1", (), within(0.0, 100.0)),
+    Field("hull.length", "m", (), positive),
+    Field("hull.beam", "m", (), positive),
+    Field("hull.draft", "m", (), positive),
+    Field("hull.cg_height", "m", (), finite),
+    Field("hull.metacentric_height", "m", (), positive),
+    Field("motion.heave_period", "s", (), positive),
+    Field("motion.heave_damping", "1", (), open_interval(0.0, 2.0)),
+    Field("motion.pitch_period", "s", (), positive),
+    Field("motion.pitch_damping", "1", (), open_interval(0.0, 2.0)),
+    Field("motion.roll_period", "s", (), positive),
+    Field("motion.roll_damping", "1", (), open_interval(0.0, 2.0)),
+    Field("motion.roll_wave_slope_factor", "1", (), within(0.0, 1.5)),
+    Field("motion.surge_gain", "1", (), within(0.0, 2.0)),
+    Field("motion.sway_gain", "1", (), within(0.0, 2.0)),
+    Field("motion.yaw_gain", "1", (), within(0.0, 2.0)),
+    Field("deck.spot", "m", (3,), finite),
+    Field("deck.hangar_face", "m", (), finite),
+    Field("deck.aft_edge", "m", (), finite),
+    Field("deck.width", "m", (), positive),
+    Field("deck.hangar_height", "m", (), positive),
+    Field("deck.hangar_width", "m", (), positive),
+    Field("wind.reference_height", "m", (), positive),
+    Field("wind.charnock", "1", (), open_interval(0.0, 0.1)),
+    Field("wind.von_karman_constant", "1", (), open_interval(0.3, 0.5)),
+    Field("wind.power_law_exponent", "1", (), interval(0.0, 0.5, "[)")),
+    Field("wind.turbulence_intensity_factor", "1", (), nonneg),
+    Field("wind.min_airspeed", "m/s", (), positive),
+    Field("wind.min_height", "m", (), positive),
+    Field("airwake.recirculation_length", "1", (), positive),
+    Field("airwake.velocity_deficit", "1", (), within(0.0, 1.5)),
+    Field("airwake.recovery_length", "1", (), positive),
+    Field("airwake.downwash", "1", (), within(-1.0, 1.0)),
+    Field("airwake.turbulence_intensity", "1", (), within(0.0, 1.0)),
+    Field("airwake.shear_layer_spreading", "1", (), open_interval(0.0, 1.0)),
+    Field("airwake.initial_thickness", "1", (), positive),
+    Field("airwake.edge_width", "1", (), positive),
+    Field("airwake.scale_length", "1", (), positive),
+    Field("airwake.max_relative_angle", "rad", (), interval(0.0, math.pi, "(]")),
 ]
 
 
@@ -123,19 +136,12 @@ class ShipConfig:
 
     def with_overrides(self, overrides: dict) -> "ShipConfig":
         """A copy with dotted keys replaced (values in the YAML's units), re-validated."""
-        import copy
-
-        tree = copy.deepcopy(self.tree)
-        for key, value in overrides.items():
-            _get(tree, key)  # a ParameterError naming an unknown key
-            _set(tree, key, value.tolist() if isinstance(value, np.ndarray) else value)
-        return config_from_tree(tree, self.path)
+        return config_from_tree(with_values(self.tree, overrides), self.path)
 
 
 def config_from_tree(tree, path=None) -> ShipConfig:
     """Validate a parsed ship.yaml tree (errors name the dotted key)."""
-    if not isinstance(tree, dict):
-        raise ParameterError("the ship file must be a mapping at its top level")
+    require_mapping(tree, "ship file")
     values = validate_leaves(tree, SCHEMA)
     lo, hi = values["spectrum.frequency_range"]
     if not lo < hi:
@@ -160,7 +166,8 @@ def default_config() -> ShipConfig:
     return _DEFAULT
 
 
-def _cfg(config) -> ShipConfig:
+def config_of(config) -> ShipConfig:
+    """The ShipConfig of ``config``: None (the packaged file), a ShipConfig or a path."""
     if config is None:
         return default_config()
     if isinstance(config, ShipConfig):
@@ -174,7 +181,7 @@ def _cfg(config) -> ShipConfig:
 
 def sea_state(code: int, config=None) -> tuple[float, float]:
     """(H_s [m], T_p [s]) of a WMO/NATO sea state code 0..9 (config/ship.yaml table)."""
-    c = _cfg(config)
+    c = config_of(config)
     if isinstance(code, bool) or int(code) != code or not 0 <= int(code) <= 9:
         raise ValueError(f"sea state code must be an integer 0..9, got {code!r}")
     return float(c["sea_states.significant_height"][int(code)]), float(
@@ -490,7 +497,7 @@ def make_seaway(
     scheme, so the variance of every realisation equals the spectrum's), phase uniform in
     [0, 2 pi), direction from the cos^n spreading (Fossen 2011 sec. 8.2; ITTC cos^2).
     Draw order (fixed, PCG64): frequency jitter, phases, directions."""
-    cfg = _cfg(config)
+    cfg = config_of(config)
     n = int(components or cfg["spectrum.components"])
     s = float(
         cfg["spectrum.spreading_exponent"] if spreading_exponent is None else spreading_exponent
@@ -539,12 +546,12 @@ class Ship:
 
     def __init__(
         self,
-        sea_state=4,
-        speed=10.0 * KNOT,
+        sea_state=SHIP_DEFAULTS["sea_state"],
+        speed=SHIP_DEFAULTS["speed"],
         heading=0.0,
         wave_from=None,
-        wave_from_relative=math.pi / 4,
-        seed=0,
+        wave_from_relative=SHIP_DEFAULTS["wave_from_relative"],
+        seed=SHIP_DEFAULTS["seed"],
         hs=None,
         tp=None,
         spectrum="bretschneider",
@@ -554,7 +561,7 @@ class Ship:
         position=(0.0, 0.0),
         config=None,
     ):
-        self.config = cfg = _cfg(config)
+        self.config = cfg = config_of(config)
         if hs is None or tp is None:
             hs0, tp0 = globals()["sea_state"](sea_state, cfg)
             hs = hs0 if hs is None else hs

@@ -74,7 +74,7 @@ class MeanWind:
     def __init__(
         self, speed=0.0, direction_from=0.0, profile="log", reference_height=None, config=None
     ):
-        cfg = shipmod._cfg(config)
+        cfg = shipmod.config_of(config)
         if not (math.isfinite(speed) and speed >= 0.0):
             raise ValueError(f"mean wind speed must be finite and >= 0, got {speed!r}")
         if profile not in ("log", "power", "uniform"):
@@ -406,7 +406,7 @@ class HangarWake:
     """
 
     def __init__(self, config=None):
-        c = shipmod._cfg(config)
+        c = shipmod.config_of(config)
         self.H = c["deck.hangar_height"]
         self.xh = c["deck.hangar_face"]
         self.z_deck = float(c["deck.spot"][2])
@@ -674,7 +674,7 @@ class Wind:
         config=None,
         reference_height=None,
     ):
-        self.config = cfg = shipmod._cfg(config)
+        self.config = cfg = shipmod.config_of(config)
         self.mean = MeanWind(speed, direction_from, profile, reference_height, cfg)
         self.w20 = self.mean.w20() if w20 is None else float(w20)
         self.intensity_factor = cfg["wind.turbulence_intensity_factor"]
