@@ -33,7 +33,7 @@ setup(
             "trim_node = shroudfan_sim.nodes.trim_node:main",
             "autopilot_node = shroudfan_sim.nodes.autopilot_node:main",
             "ship_node = shroudfan_sim.nodes.ship_node:main",
-            "landing_referee = shroudfan_sim.nodes.deck_landing:main",
+            "landing_referee = shroudfan_sim.nodes.referee_node:main",
         ],
     },
 )

@@ -4,8 +4,9 @@
 The deck-landing scenario: ship_node (a frigate at 10 kn in the sea state, its deck_pose and
 the wind at the vehicle with the hangar air-wake), sim_node (starting 20 m astern of the
 landing spot, moving with the ship, in lockstep with the autopilot), autopilot_node in its
-deck-landing mode, and landing_referee, which prints the landing report (and writes it with
-its plot to out_dir) and ends the launch when the landing is judged.  The node parameters
+deck-landing mode, and landing_referee (shroudfan_sim.nodes.referee_node), which prints the
+landing report (and writes it with its plot to out_dir) and ends the launch when the landing
+is judged.  The node parameters
 are shroudfan_sim.nodes.deck_landing.launch_nodes (the parameters the same as
 `shroudfan-sim ros --scenario deck-landing`)."""
 

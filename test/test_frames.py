@@ -121,3 +121,16 @@ def test_vectorised_quaternion_algebra_composes_as_the_rotation_matrices():
     assert np.array_equal(fr.quat_from_rotvec(np.zeros(3)), [1.0, 0.0, 0.0, 0.0])
     assert np.all(a[:, 0] >= 0.0)
     assert np.allclose(fr.quat_canonical(-a), a, atol=1e-15)
+
+
+def test_a_relative_rotation_in_flu_axes_and_the_tilt_of_a_frame():
+    """quat_frd_to_flu is the rotation matrix conjugated by the FRD <-> FLU axis map, both
+    ways; tilt_from_dcm is the angle between the frame's z axis and the vertical."""
+    q = np.array(fr.quat_from_euler(0.3, -0.2, 1.1))
+    F = fr.FRD_TO_FLU
+    assert np.allclose(fr.quat_to_dcm(fr.quat_frd_to_flu(q)), F @ fr.quat_to_dcm(q) @ F)
+    assert np.allclose(fr.quat_flu_to_frd(fr.quat_frd_to_flu(q)), q)
+    C = fr.euler_to_dcm(0.3, -0.2, 1.1)
+    assert fr.tilt_from_dcm(C) == pytest.approx(math.acos(math.cos(0.3) * math.cos(-0.2)))
+    assert fr.tilt_from_dcm(fr.euler_to_dcm(0.0, 0.0, 2.0)) == pytest.approx(0.0)
+    assert np.allclose(fr.tilt_from_dcm(np.stack([C, np.eye(3)])), [fr.tilt_from_dcm(C), 0])

@@ -29,6 +29,7 @@ from sensor_msgs.msg import JointState  # noqa: E402
 from std_srvs.srv import SetBool, Trigger  # noqa: E402
 
 from shroudfan_sim.model import params as prm  # noqa: E402
+from shroudfan_sim.model import trim  # noqa: E402
 from shroudfan_sim.model.frames import quat_to_dcm  # noqa: E402
 from shroudfan_sim.model.slots import CONTROL_NAMES  # noqa: E402
 from shroudfan_sim.nodes.sim_node import ROTOR_INFLOW_FIELDS  # noqa: E402
@@ -38,6 +39,19 @@ _P = prm.load()
 R = _P.R  # rotor radius, m
 WEIGHT = _P.values["mass.weight"]  # N
 FEET = max(p[2] for p in _P.values["contact.gear_points"])  # m below the c.g.
+
+
+def hover_collective(h_over_r):
+    """The collective (rad) of the default vehicle's hover trim at h/R (sim_node's initial
+    trim in calm air at sea level)."""
+    from shroudfan_sim.model.slots import CONTROLS
+    from shroudfan_sim.model.vehicle import Vehicle
+
+    tr = trim.trim(
+        Vehicle(_P), trim.TrimCondition(h_over_r=h_over_r, altitude=h_over_r * R)
+    )
+    assert tr.converged, tr.reason
+    return float(tr.controls[CONTROLS.I.collective])
 
 
 @pytest.fixture
@@ -265,8 +279,9 @@ def test_lockstep_advances_one_period_per_command(sim):
     t0 = stamp(lis.msgs["odom"][-1])
     lis.spin(0.5)
     assert stamp(lis.msgs["odom"][-1]) == t0  # no command: no time
+    collective = hover_collective(4.0)
     for _ in range(7):
-        cmd(lis, pub, collective=0.227)
+        cmd(lis, pub, collective=collective)
         lis.spin_until(lambda: False, 0.1)
     lis.spin(0.3)
     assert stamp(lis.msgs["odom"][-1]) == pytest.approx(t0 + 7 * 0.01, abs=1e-9)
@@ -367,7 +382,8 @@ def test_command_timeout_failsafe():
 
         assert lis.spin_until(lambda: in_failsafe() is not None, 10)
         d = in_failsafe()
-        assert float(d["command"].split(",")[2]) == pytest.approx(0.227, abs=0.01)  # back to trim
+        # back to the initial trim
+        assert float(d["command"].split(",")[2]) == pytest.approx(hover_collective(6.0), abs=5e-4)
 
 
 def test_bag_records_and_reads_back(tmp_path):

@@ -77,7 +77,7 @@ def test_sim_yaml_is_for_any_node_and_holds_every_default():
 
     doc = yaml.safe_load(open(os.path.join(ROOT, "config", "sim.yaml")))
     assert list(doc) == ["/**"]
-    from shroudfan_sim.nodes.sim_node import PARAMETERS, check_value
+    from shroudfan_sim.nodes.sim_parameters import PARAMETERS, check_value
 
     d = sim_defaults()
     assert set(d) == set(PARAMETERS)

@@ -36,7 +36,7 @@ from nav_msgs.msg import Odometry  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from std_srvs.srv import SetBool, Trigger  # noqa: E402
 
-from shroudfan_sim.nodes.sim_node import PARAMETERS  # noqa: E402
+from shroudfan_sim.nodes.sim_parameters import PARAMETERS  # noqa: E402
 
 SIM_TOPICS = {"odom", "wrench", "wrench/hull", "wrench/rotors", "wrench/contact", "rotor_inflow"}
 

@@ -172,7 +172,7 @@ def test_the_deck_landing_autopilot_holds_the_lockstep_until_its_deck_inputs_are
         # (one period per 0.5 s of wall time), not the open-loop trim flown on at full speed
         from geometry_msgs.msg import PoseStamped
 
-        from shroudfan_sim.nodes.autopilot_node import TRIM_HOLD
+        from shroudfan_sim.nodes.deck_landing import TRIM_HOLD
 
         lis.publisher(PoseStamped, "deck_pose")
         assert lis.spin_until(lambda: lis.msgs["controls"], 60)

@@ -97,3 +97,36 @@ def test_sim_node_puts_the_sea_beyond_the_flight_decks_edges():
         z = 6.0 + 10.0 * 0.55  # the vehicle's c.g. (ENU z), trimmed at h/R 10 over the deck
         assert height_with_spot_at(30.0) == pytest.approx(z, abs=0.3)  # over the sea
         assert height_with_spot_at(5.0) == pytest.approx(z - 6.0, abs=0.3)  # over the deck
+
+
+def test_a_stop_request_before_the_first_paced_step_ends_the_run():
+    """SimNode.run in this process, real time: a stop request that comes during the first
+    step (a SIGTERM at start-up) ends the run before the first wait for the wall clock (found:
+    the pacing loop then read the wall-clock lag before it had computed it, UnboundLocalError)."""
+    import rclpy
+
+    from shroudfan_sim.nodes.sim_node import SimNode
+
+    ctx = rclpy.Context()
+    rclpy.init(
+        context=ctx,
+        domain_id=domain_id(1315),
+        signal_handler_options=rclpy.signals.SignalHandlerOptions.NO,
+    )
+    node = rclpy.create_node("sim_node", context=ctx)
+    sim = None
+    try:
+        sim = SimNode(node)
+        asked = []
+
+        def should_stop():
+            asked.append(True)
+            return len(asked) > 1  # false for the loop's first turn, true from then on
+
+        sim.run(should_stop)
+        assert sim.core.t > 0.0 and sim.core.steps == sim.sub_steps  # one period, then stopped
+    finally:
+        if sim is not None:
+            sim.close()
+        node.destroy_node()
+        rclpy.shutdown(context=ctx)

@@ -131,6 +131,22 @@ def frd_to_flu(v):
 flu_to_frd = frd_to_flu
 
 
+def quat_frd_to_flu(q):
+    """A rotation between two FRD frames (quaternion w, x, y, z) expressed between the same
+    two frames in FLU axes: FRD_TO_FLU C FRD_TO_FLU, i.e. the y and z parts negated (a
+    frame relative to another, e.g. the body relative to the deck, at the ROS boundary)."""
+    return np.asarray(q, dtype=float) * np.array([1.0, 1.0, -1.0, -1.0])
+
+
+quat_flu_to_frd = quat_frd_to_flu
+
+
+def tilt_from_dcm(C):
+    """The angle (rad, 0 to pi) between a frame's z axis and the inertial z axis, of its
+    (..., 3, 3) frame -> inertial matrices: a deck's tilt from the horizontal."""
+    return np.arccos(np.clip(np.asarray(C, dtype=float)[..., 2, 2], -1.0, 1.0))
+
+
 def quat_ned_frd_to_enu_flu(q):
     """Attitude body(FRD)->NED quaternion to the ROS body(FLU)->ENU quaternion."""
     return dcm_to_quat(NED_TO_ENU @ quat_to_dcm(q) @ FRD_TO_FLU)

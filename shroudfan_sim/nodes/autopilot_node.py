@@ -12,9 +12,10 @@ low hover tracking the deck, touchdown on a quiescent deck):
   pub controls (one per odom message: sim_node runs in lockstep; none until deck_pose,
   deck_relative and wrench/contact have publishers, so that a lockstep simulation does not
   run ahead of a late-discovered input; then the trim until the first deck_pose and a
-  deck_relative that agrees with it, at full speed for TRIM_HOLD s of sim time, then only
-  for the states sim_node repeats while it waits), landing/phase (std_msgs/String: the
-  procedure's phase, "(forced)" when the touchdown was forced without a quiescent deck).
+  deck_relative that agrees with it, at full speed for deck_landing.TRIM_HOLD s of sim
+  time, then only for the states sim_node repeats while it waits: deck_landing.StartGate),
+  landing/phase (std_msgs/String: the procedure's phase, "(forced)" when the touchdown was
+  forced without a quiescent deck).
 Its clock is the simulator's /clock (use_sim_time is set).
 """
 
@@ -33,7 +34,6 @@ from ..model.slots import STATE
 from .common import load_vehicle, odom_to_state, spin_until_shutdown, stamp_seconds, start_node
 
 SCENARIOS = ("default", "deck-landing")
-TRIM_HOLD = 0.5  # s of sim time the deck-landing mode flies the trim waiting for its deck
 
 
 def main(args=None):
@@ -61,7 +61,7 @@ def main(args=None):
         return started
     node, (which, veh) = started
     pub = node.create_publisher(JointState, "controls", 10)
-    state = {"x": None, "t0": None, "hr": None, "last_status": -1e9, "stamp": 0.0, "held": None}
+    state = {"x": None, "t0": None, "hr": None, "last_status": -1e9, "stamp": 0.0}
 
     def on_odom(m):
         state["x"] = odom_to_state(m)
@@ -153,25 +153,13 @@ def _deck_landing(node, veh, state, publish):
             WrenchStamped, "wrench/contact", on_contact, 10
         ),
     }
-    waiting = dl.InputWait(node.get_logger())
+    gate = dl.StartGate(node.get_logger(), inputs, listened)
 
     def tick():
         x = state["x"]
-        if not pilot.ready():
-            # no deck yet: no command at all until every input has a publisher (a lockstep
-            # simulation waits meanwhile; a deck_pose publisher discovered late would
-            # otherwise leave the vehicle on an open-loop trim for seconds), then the trim
-            # until the first deck_pose and an agreeing deck_relative (a few periods)
-            if waiting.missing(inputs, listened):
-                return
-            # and beyond TRIM_HOLD s of sim time (a deck_pose lost in a match not yet
-            # complete both ways, a ship publisher far behind) a trim command only for a
-            # state sim_node repeats (it does so 0.5 s of wall time after a publish): the
-            # simulation creeps instead of flying the open-loop trim on without the deck
-            if state["stamp"] - state["t0"] > TRIM_HOLD and state["stamp"] != state["held"]:
-                state["held"] = state["stamp"]
-                return
-            publish(pilot.ap.gains.u_trim[0])
+        if not pilot.ready():  # no deck yet (the start: deck_landing.StartGate)
+            if gate.trim_now(state["stamp"], state["t0"]):
+                publish(pilot.ap.gains.u_trim[0])
             return
         pilot.h_over_r = state["hr"] if state["hr"] is not None else math.nan
         u, phase = pilot.command(state["stamp"], x)

@@ -29,20 +29,12 @@ def seconds_to_stamp(t):
 
 
 # --- REP 103 boundary --------------------------------------------------------------------------
-def _qmul_left(a):
-    w, x, y, z = a
-    return np.array([[w, -x, -y, -z], [x, w, -z, y], [y, z, w, -x], [z, -y, x, w]])
-
-
-def _qmul_right(b):
-    w, x, y, z = b
-    return np.array([[w, -x, -y, -z], [x, w, z, -y], [y, -z, w, x], [z, y, -x, w]])
-
-
-# C_enu_flu = NED_TO_ENU C_ned_frd FRD_TO_FLU, i.e. q' = q_N * q * q_F: a fixed linear map of q
-_QMAP = _qmul_left(frames.dcm_to_quat(frames.NED_TO_ENU)) @ _qmul_right(
-    frames.dcm_to_quat(frames.FRD_TO_FLU)
-)
+# C_enu_flu = NED_TO_ENU C_ned_frd FRD_TO_FLU, i.e. q' = q_N q q_F: a fixed linear map of q,
+# whose columns are the images of the unit quaternions
+_QMAP = frames.quat_mul(
+    frames.quat_mul(frames.dcm_to_quat(frames.NED_TO_ENU)[None], np.eye(4)),
+    frames.dcm_to_quat(frames.FRD_TO_FLU)[None],
+).T
 
 
 def odom_matrix():

@@ -15,8 +15,6 @@ import subprocess
 import sys
 import time
 
-from ..model.slots import STATE
-
 
 def _node_cmd(module, *ros_args):  # noqa: D103
     cmd = [sys.executable, "-m", f"shroudfan_sim.nodes.{module}"]
@@ -102,7 +100,7 @@ def run(duration=42.0, real_time_factor=1.0, autopilot=True, record_bag="", out=
     from sensor_msgs.msg import JointState
 
     from ..model.frames import euler_from_quat
-    from .common import odom_to_state, rep103_attitude, stamp_seconds
+    from .common import stamp_seconds
 
     sim_args = _sim_args(["-p", f"real_time_factor:={float(real_time_factor)}"], record_bag)
     cmds = [
@@ -154,9 +152,8 @@ def run(duration=42.0, real_time_factor=1.0, autopilot=True, record_bag="", out=
         if done or time.monotonic() - pace["last"] >= 1.0:
             pace["last"] = time.monotonic()
             p = m.pose.pose.position
-            _, phi, th, psi = rep103_attitude(
-                *euler_from_quat(*odom_to_state(m)[STATE.slice("quat")])
-            )  # REP 103, as odom
+            o = m.pose.pose.orientation
+            phi, th, psi = euler_from_quat(o.w, o.x, o.y, o.z)  # of FLU -> ENU: REP 103
             v = m.twist.twist.linear
             ts = stamp_seconds(m)
             out(
@@ -177,12 +174,12 @@ def run_deck_landing(
     """The deck-landing scenario over ROS with its report printed (and written to out_dir):
     0 when the landing passes its limits, 1 when it fails (or a node exits early)."""
     from ..scenarios import landing
-    from . import deck_landing as dl
+    from .referee_node import write_outputs
 
     rc, rep, hist = fly_deck_landing(case, real_time_factor, record_bag, duration, out=out)
     out(landing.report_text(rep))
     if out_dir is not None:
-        dl.write_outputs(out_dir, case, rep, hist)
+        write_outputs(out_dir, case, rep, hist)
         out(f"report and plot written to {out_dir}")
     return rc if rc else (0 if rep["passed"] else 1)
 
@@ -191,13 +188,13 @@ def fly_deck_landing(case, real_time_factor=1.0, record_bag="", duration=None, o
     """The deck-landing scenario over ROS: ship_node (ship, deck_pose, the wind at the vehicle
     with the air-wake), sim_node in lockstep with its sensors, autopilot_node in its
     deck-landing mode, for the landing's scenario time (or ``duration`` s of sim time), judged
-    by deck_landing.RefereeNode in this process; (exit code: 1 when a node exited early, the
+    by referee_node.RefereeNode in this process; (exit code: 1 when a node exited early, the
     landing report, the time histories)."""
     import rclpy
 
-    from . import deck_landing as dl
-
     from ..model.vehicle import Vehicle
+    from . import deck_landing as dl
+    from .referee_node import RefereeNode
 
     vehicle = Vehicle()
     sc = dl.scenario(case, vehicle)
@@ -207,7 +204,7 @@ def fly_deck_landing(case, real_time_factor=1.0, record_bag="", duration=None, o
     # waits to hear sim_node, so the referee hears the run from its first state
     rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     node = rclpy.create_node("shroudfan_landing_referee")
-    ref = dl.RefereeNode(node, sc, vehicle)
+    ref = RefereeNode(node, sc, vehicle)
     procs, stop = _start(
         [
             _node_cmd("ship_node", *args["ship_node"]),

@@ -152,7 +152,7 @@ def odom_enu(cg):
     """(position ENU, quaternion FLU->ENU, linear velocity FLU, angular velocity FLU) of the
     c.g.'s DeckState (nav_msgs/Odometry: pose in odom, twist in the body frame)."""
     p, q = deck_pose_enu(cg)
-    C = np.array(frames.dcm_from_quat(*cg.quat)).reshape(3, 3)  # body FRD -> NED
+    C = frames.quat_to_dcm(cg.quat)  # body FRD -> NED
     v_body = C.T @ np.asarray(cg.velocity, dtype=float)
     return p, q, frames.frd_to_flu(v_body), frames.frd_to_flu(cg.omega_body)
 

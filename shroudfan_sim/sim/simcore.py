@@ -72,6 +72,7 @@ from ..model.slots import CONTROLS, ENV, EULER_STATE, GROUND, OUT, STATE
 from .deck import DeckTracker
 from .engine import Engine, FlightDeck, sample_wind
 from ..model.vehicle import Vehicle, make_env, make_state
+from .pacing import LockstepCredit
 
 # named slots of the flat arrays
 _GS = ENV.slice("ground")  # the ground plane in E
@@ -125,7 +126,6 @@ class Counters:
     deck_from_model: int = 0  # deck poses ignored: the deck comes from the ship model
     bad_wind: int = 0  # wind overrides refused (non-finite or beyond WIND_MAX)
     envelope_exceeded: int = 0  # (not a rejection) entries beyond the flight envelope
-    overruns: int = 0
     timeouts: int = 0
 
     def total_rejected(self):
@@ -219,6 +219,7 @@ class SimCore:
         self.lockstep_steps = int(self.lockstep_steps)
         if self.lockstep_steps < 1 or int(self.lockstep_credit_cap) < 1:
             raise ValueError("'lockstep_steps' and 'lockstep_credit_cap' must be >= 1")
+        self._credit = LockstepCredit(self.lockstep_credit_cap)
         self.dt = 1.0 / self.rate
         self._check_initial()
         self.limits = self.vehicle.params.control_limits
@@ -324,7 +325,7 @@ class SimCore:
         self.diverged_reason = ""
         self.in_failsafe = False
         self.beyond_envelope = False
-        self.lockstep_credit = 0
+        self._credit.clear()
         psi = ned_heading_from_enu_yaw(ic.heading)
         north, east, _ = enu_to_ned((ic.x, ic.y, 0.0))
         deck_down = -ic.deck_height
@@ -509,7 +510,7 @@ class SimCore:
         self.last_command_t = self.t
         self.in_failsafe = False
         if self.lockstep:
-            self.lockstep_credit = min(self.lockstep_credit + 1, int(self.lockstep_credit_cap))
+            self._credit.grant()
         return problems
 
     def _deepest_contact(self, p_ned, n_ned):
@@ -536,12 +537,52 @@ class SimCore:
         return self.deck.set_pose(self.t, stamp, position_enu, quat_enu, now)
 
     # -- time ----------------------------------------------------------------------------
+    # -- lockstep, pause, counters (what a driver such as sim_node sets) ---------------------
+    @property
+    def lockstep_credit(self):
+        """Periods of lockstep credit held (earned by accepted commands, at most the cap)."""
+        return self._credit.credit
+
+    def set_lockstep_steps(self, n):
+        """Steps per lockstep credit (sim_node: one publish period)."""
+        if int(n) < 1:
+            raise ValueError(f"'lockstep_steps' must be >= 1, got {n!r}")
+        self.lockstep_steps = int(n)
+
+    def clear_lockstep_credit(self):
+        """Drop the credit held (lockstep switched on: no backlog of earlier commands)."""
+        self._credit.clear()
+
+    def set_command_policy(self, command_timeout=None, failsafe=None):
+        """Change at run time the s without a command before the failsafe (0: never) and
+        the failsafe (hold_trim or hold_last); None keeps a value."""
+        if failsafe is not None:
+            if failsafe not in ("hold_trim", "hold_last"):
+                raise ValueError("failsafe must be 'hold_trim' or 'hold_last'")
+            self.failsafe = failsafe
+        if command_timeout is not None:
+            t = _finite("command_timeout", command_timeout)
+            if t < 0:
+                raise ValueError("'command_timeout' must be >= 0 (0: no timeout)")
+            self.command_timeout = t
+
+    def pause(self, flag):
+        """Pause (True) or resume (False) the integration (``reset`` resumes it)."""
+        self.paused = bool(flag)
+
+    def count(self, name):
+        """Count one input refused by the caller before it reached SimCore (sim_node: a
+        controls message refused unread, a wind in another frame); ``name``: a Counters
+        field."""
+        if not isinstance(getattr(self.counters, name, None), int):
+            raise ValueError(f"no counter {name!r}")
+        setattr(self.counters, name, getattr(self.counters, name) + 1)
+
     def step_lockstep(self):
         """In lockstep: advance one credit's worth (lockstep_steps) if an accepted command
         earned it; returns the steps taken (0: no credit, paused or diverged)."""
-        if self.lockstep_credit <= 0 or self.paused or self.diverged:
+        if self.paused or self.diverged or not self._credit.spend():
             return 0
-        self.lockstep_credit -= 1
         return self.step(self.lockstep_steps)
 
     def _check_timeout(self):

@@ -1,0 +1,97 @@
+"""sim_node's /diagnostics: the integrator (sim time, real-time factor, overruns, lockstep,
+divergence), the inputs (SimCore's refusal and clamp counters, the failsafe) and the model
+(regime flags, contact) of a SimCore, as one diagnostic_msgs/DiagnosticArray."""
+
+from __future__ import annotations
+
+from ..model import dynamics as dyn
+
+
+def _status(name, level, message, values):
+    from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+
+    s = DiagnosticStatus(
+        name=f"shroudfan_sim: {name}", hardware_id="shroudfan_sim", level=level, message=message
+    )
+    s.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+    return s
+
+
+def _integrator(core, cfg, pacer, new_overruns):
+    from diagnostic_msgs.msg import DiagnosticStatus
+
+    c = core
+    if c.diverged:
+        lvl = DiagnosticStatus.ERROR
+        msg = f"diverged: {c.diverged_reason}; state frozen, /clock runs on; call ~/reset"
+    elif c.paused:
+        lvl, msg = DiagnosticStatus.OK, "paused"
+    elif new_overruns:
+        lvl, msg = DiagnosticStatus.WARN, "running, with step overruns in the last second"
+    else:
+        lvl, msg = DiagnosticStatus.OK, "running"
+    values = {
+        "sim_time": f"{c.t:.4f}",
+        "steps": c.steps,
+        "rate_hz": cfg["rate_hz"],
+        "real_time_factor_target": cfg["real_time_factor"],
+        "real_time_factor_measured": f"{pacer.measured:.3f}",
+        "overruns": pacer.overruns,
+        "lockstep": cfg["lockstep"],
+        "lockstep_credit": c.lockstep_credit,
+        "diverged": c.diverged,
+        "beyond_envelope": c.beyond_envelope,
+        "deck_stale": c.deck_stale,
+    }
+    return _status("integrator", lvl, msg, values)
+
+
+def _inputs(core, cfg):
+    from diagnostic_msgs.msg import DiagnosticStatus
+
+    c, cn = core, core.counters
+    rej = cn.total_rejected()
+    values = {k: v for k, v in vars(cn).items() if isinstance(v, int)}
+    values.update(
+        {
+            "rejected_total": rej,
+            "command_timeouts": cn.timeouts,
+            "in_failsafe": c.in_failsafe,
+            "command": ", ".join(f"{v:.4f}" for v in c.U),
+        }
+    )
+    if c.in_failsafe:
+        msg = "failsafe: " + cfg["failsafe"]
+    else:
+        msg = "rejected or clamped inputs" if (rej or cn.clamped) else "ok"
+    warn = rej or cn.clamped or c.in_failsafe
+    return _status("inputs", DiagnosticStatus.WARN if warn else DiagnosticStatus.OK, msg, values)
+
+
+def _model(core):
+    from diagnostic_msgs.msg import DiagnosticStatus
+
+    from ..model.vehicle import flag_names
+
+    out = core.OUT[0]
+    idx = dyn.OUT.index
+    flags = flag_names(int(out[idx["flags"]]))
+    values = {
+        "contact_points": int(out[idx["contact_points"]]),
+        "contact_normal_force_N": f"{out[idx['contact_normal_force']]:.1f}",
+        "h_over_r": f"{out[idx['h_over_r']]:.3f}",
+        "flags": ",".join(flags),
+    }
+    level = DiagnosticStatus.WARN if flags else DiagnosticStatus.OK
+    return _status("model", level, ", ".join(flags) or "normal working state", values)
+
+
+def diagnostic_array(core, cfg, pacer, new_overruns, sec, nsec):
+    """The DiagnosticArray of a SimCore stamped (sec, nsec); cfg: sim_node's parameter
+    values, pacer: its sim.pacing.Pacer, new_overruns: whether it overran since the last."""
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    arr = DiagnosticArray()
+    arr.header.stamp.sec, arr.header.stamp.nanosec = sec, nsec
+    arr.status = [_integrator(core, cfg, pacer, new_overruns), _inputs(core, cfg), _model(core)]
+    return arr

@@ -1,0 +1,115 @@
+"""Pacing of a simulation against the wall clock, and the credit of a lockstep simulation
+(no ROS: sim_node and any other driver of SimCore use them).
+
+``Pacer``: sim time advances at ``real_time_factor`` sim seconds per wall second (0: as fast
+as possible); after each period of steps the driver waits until the wall clock has caught up
+with the sim time, in sleeps of at most ``max_sleep`` s so that a stop request is served at
+once, and a period that starts more than one period (of wall time) late is an overrun.  The
+pace is measured from the last ``restart`` (a new real-time factor, the end of a pause, a
+reset), so a pause is not caught up afterwards.
+
+``LockstepCredit``: in lockstep the simulation advances one period per accepted command;
+the credit is capped (at two periods by default), so the simulation stops soon after the
+commands stop instead of running on with a backlog.
+"""
+
+from __future__ import annotations
+
+import time
+
+MAX_SLEEP = 0.05  # s: the longest single sleep (a stop request waits at most this long)
+
+
+def steps_per_period(rate_hz, publish_rate_hz):
+    """Integration steps in one publish period (what one lockstep credit is worth)."""
+    n = int(round(float(rate_hz) / float(publish_rate_hz)))
+    if n < 1:
+        raise ValueError(
+            f"publish rate {publish_rate_hz!r} Hz must not exceed the rate {rate_hz!r} Hz"
+        )
+    return n
+
+
+class Pacer:
+    """Sim time against the wall clock (``clock`` and ``sleep``: time.perf_counter and
+    time.sleep unless given, e.g. a fake clock in a test)."""
+
+    def __init__(
+        self, real_time_factor=1.0, sim_time=0.0, clock=time.perf_counter, sleep=time.sleep,
+        max_sleep=MAX_SLEEP,
+    ):
+        if not real_time_factor >= 0.0:
+            raise ValueError(f"real_time_factor must be >= 0, got {real_time_factor!r}")
+        self.real_time_factor = float(real_time_factor)
+        self.clock, self.sleep, self.max_sleep = clock, sleep, float(max_sleep)
+        self.overruns = 0  # periods that started more than one period late
+        self.measured = 0.0  # sim seconds per wall second since the last restart
+        self.restart(sim_time)
+
+    def restart(self, sim_time):
+        """Pace from now on: ``sim_time`` is due now (no catching up of what went before)."""
+        self.wall_start = self.clock()
+        self.sim_start = float(sim_time)
+
+    def set_real_time_factor(self, real_time_factor, sim_time):
+        if not real_time_factor >= 0.0:
+            raise ValueError(f"real_time_factor must be >= 0, got {real_time_factor!r}")
+        self.real_time_factor = float(real_time_factor)
+        self.restart(sim_time)
+
+    def due(self, sim_time):
+        """The wall-clock time (of ``clock``) at which ``sim_time`` is due, or None when the
+        simulation runs as fast as possible."""
+        if self.real_time_factor <= 0.0:
+            return None
+        return self.wall_start + (float(sim_time) - self.sim_start) / self.real_time_factor
+
+    def measure(self, sim_time):
+        """The real-time factor achieved since the last restart (kept in ``measured``; left
+        as it was when no wall time has passed)."""
+        wall = self.clock() - self.wall_start
+        if wall > 0.0:
+            self.measured = (float(sim_time) - self.sim_start) / wall
+        return self.measured
+
+    def wait(self, sim_time, period, should_stop=None):
+        """Wait until ``sim_time`` is due (at once when running as fast as possible), or until
+        ``should_stop()``; ``period``: the sim seconds the last step took.  Returns whether
+        this period was an overrun (it began more than one period of wall time late; each
+        is counted in ``overruns``)."""
+        target = self.due(sim_time)
+        if target is None:
+            return False
+        lag = target - self.clock()
+        overran = lag < -float(period) / self.real_time_factor
+        if overran:
+            self.overruns += 1
+        while lag > 0.0 and not (should_stop is not None and should_stop()):
+            self.sleep(min(lag, self.max_sleep))
+            lag = target - self.clock()
+        return overran
+
+
+class LockstepCredit:
+    """Periods a lockstep simulation may advance: one granted per accepted command, at most
+    ``cap`` held; ``spend`` takes one."""
+
+    def __init__(self, cap=2):
+        if int(cap) < 1:
+            raise ValueError(f"the lockstep credit cap must be >= 1, got {cap!r}")
+        self.cap = int(cap)
+        self.credit = 0
+
+    def grant(self):
+        """An accepted command: one period more, up to the cap."""
+        self.credit = min(self.credit + 1, self.cap)
+
+    def spend(self):
+        """Take one period if there is one; returns whether there was."""
+        if self.credit <= 0:
+            return False
+        self.credit -= 1
+        return True
+
+    def clear(self):
+        self.credit = 0
