@@ -365,19 +365,9 @@ def section(P, th, UT, UP):
 @njit
 def _stalled_residual(P, pts, e, lam, dyn, vz, mu2, gz):
     """Eq. (regime) with the post-stall blade sections: C_T,BE(lam) summed element by element
-    (no longer a polynomial) + the dynamic ground effect, minus the momentum side."""
-    half = 0.5 * (1.0 - e)
-    ct = 0.0
-    for j in range(2):
-        for kr in range(_NR):
-            wr = half * _GL_W[kr] / _NPSI
-            for kp in range(_NPSI):
-                ie = kr * _NPSI + kp
-                UT = pts[j, ie, _AT] + pts[j, ie, _BT] * lam
-                UP = pts[j, ie, _AP] + pts[j, ie, _BP] * lam
-                ct += wr * section(P, pts[j, ie, _TH], UT, UP)[0]
-    ct *= 0.5 * P[PI.sigma]
-    return ct + dyn * (lam - vz) - 2.0 * lam * math.sqrt(mu2 + (lam - gz) ** 2)
+    (no longer a polynomial) + the dynamic ground effect, minus the momentum side (the
+    residual of _stalled_residual_slope, for the bracketing steps of solve_regime_stalled)."""
+    return _stalled_residual_slope(P, pts, e, lam, dyn, vz, mu2, gz)[0]
 
 
 @njit
@@ -446,9 +436,11 @@ def solve_regime_stalled(P, pts, lam0, dyn, vz, mu2, gz, b1, b2):
 
 @njit
 def _stalled_residual_slope(P, pts, e, lam, dyn, vz, mu2, gz):
-    """_stalled_residual and its exact derivative d f / d lam (U_T, U_P are affine in lam:
-    dU_T = bT, dU_P = bP; past alpha_lin d Cl = a (1 - tanh^2) d alpha, d alpha =
-    -(bP U_T - U_P bT) / U_T^2), for the Newton steps of solve_regime_newton."""
+    """Eq. (regime) with the post-stall blade sections (section()'s lift summed element by
+    element, + the dynamic ground effect, minus the momentum side): the residual f and its
+    exact derivative d f / d lam (U_T, U_P are affine in lam: dU_T = bT, dU_P = bP; past
+    alpha_lin d Cl = a (1 - tanh^2) d alpha, d alpha = -(bP U_T - U_P bT) / U_T^2), for the
+    Newton steps of solve_regime_newton."""
     half = 0.5 * (1.0 - e)
     a, a_lin = P[PI.a], P[PI.a_lin]
     ct = 0.0

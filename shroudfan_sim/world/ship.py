@@ -601,6 +601,12 @@ class Ship:
         self._Rpsi = np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]])
         self._track = np.array([c, s_, 0.0]) * self.speed
 
+    def hangar_roof_height(self):
+        """Height of the hangar roof above the mean sea surface (m), at the ship's mean
+        attitude: c.g. height - deck.spot z (FRD, down) + deck.hangar_height."""
+        c = self.config
+        return self._cg_height - float(c["deck.spot"][2]) + float(c["deck.hangar_height"])
+
     # -- RAOs ----------------------------------------------------------------------------
     def rao(self, omega, beta):
         """Complex RAOs (6, ...) of (surge, sway, heave, roll, pitch, yaw) per metre of wave

@@ -768,8 +768,7 @@ class Wind:
 
     def _h_ref(self):
         """Height of the hangar roof above the sea (m), where the wind over deck is taken."""
-        c = self.ship.config
-        return self.ship._cg_height - float(c["deck.spot"][2]) + float(c["deck.hangar_height"])
+        return self.ship.hangar_roof_height()
 
     def _wake_frame(self):
         """(NED -> ship matrix (heading only), free relative wind in the ship frame, its
@@ -816,11 +815,7 @@ def wind_for_wod(ship, wod_speed, wod_direction, height=None, **kw):
     moving on its mean track) has ``wod_speed`` (m/s) from ``wod_direction`` (rad off the bow,
     + starboard) — the scenario's 'wind over deck 15,30'.  Extra keywords go to Wind."""
     cfg = ship.config
-    h_ref = (
-        ship._cg_height - float(cfg["deck.spot"][2]) + float(cfg["deck.hangar_height"])
-        if height is None
-        else height
-    )
+    h_ref = ship.hangar_roof_height() if height is None else height
     psi = ship.heading
     a = psi + wod_direction
     vrel = -wod_speed * np.array([math.cos(a), math.sin(a), 0.0])  # air relative to the ship
