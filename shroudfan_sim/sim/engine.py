@@ -150,20 +150,24 @@ class Engine:
         return n, self.check(X, OUT, X_good)
 
     def check(self, X, OUT, X_good=None):
-        """Health of the rows (dynamics.state_check's figures, vectorised); with X_good the
-        non-finite rows are restored from it."""
-        finite = np.all(np.isfinite(X), axis=1) & np.all(np.isfinite(OUT[:, _FS]), axis=1)
-        u, v, w = X[:, _VEL].T
-        p, q, r = X[:, _RATES].T
-        with np.errstate(invalid="ignore"):
-            speed = np.sqrt(u * u + v * v + w * w)
-            rate = np.sqrt(p * p + q * q + r * r)
-            absurd = (speed > self.speed_absurd) | (rate > self.rate_absurd)
-        if X_good is not None and not np.all(finite):
+        """Health of the rows (dynamics.state_check's figures; one compiled call for one row,
+        vectorised for more); with X_good the non-finite rows are restored from it."""
+        if len(X) == 1:
+            ok, sp, rt = dyn.state_check(X[0], OUT[0])
+            finite, speed, rate = np.array([ok]), np.array([sp]), np.array([rt])
+        else:
+            finite = np.isfinite(X).all(axis=1) & np.isfinite(OUT[:, _FS]).all(axis=1)
+            u, v, w = X[:, _VEL].T
+            p, q, r = X[:, _RATES].T
+            with np.errstate(over="ignore", invalid="ignore"):
+                speed = np.sqrt(u * u + v * v + w * w)
+                rate = np.sqrt(p * p + q * q + r * r)
+        diverged = ~finite | (speed > self.speed_absurd) | (rate > self.rate_absurd)
+        if X_good is not None and not finite.all():
             bad = ~finite
             X[bad] = X_good[bad]
             OUT[bad, _FS] = 0.0
-        return Health(finite, speed, rate, ~finite | absurd)
+        return Health(finite, speed, rate, diverged)
 
     def reason(self, health, i=0):
         """The text of vehicle i's divergence ('' if none)."""
