@@ -24,6 +24,7 @@ through the deck.
 
 import math
 
+from .frames import add_wrench
 from .jit import njit
 from .ground import GP, NGROUND, is_present
 from .params import PI, gear_point
@@ -246,12 +247,7 @@ def contact_loads(C, pn, pe, pd, vn, ve, vd, p, q, r, E, P):
             fx = C[0] * fn_ + C[3] * fe_ + C[6] * fd_
             fy = C[1] * fn_ + C[4] * fe_ + C[7] * fd_
             fz = C[2] * fn_ + C[5] * fe_ + C[8] * fd_
-            X += fx
-            Y += fy
-            Z += fz
-            L += by * fz - bz * fy
-            M += bz * fx - bx * fz
-            N += bx * fy - by * fx
+            X, Y, Z, L, M, N = add_wrench(X, Y, Z, L, M, N, fx, fy, fz, bx, by, bz)
     return X, Y, Z, L, M, N, ncon, fsum
 
 

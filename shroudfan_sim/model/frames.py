@@ -12,7 +12,22 @@ import math
 
 import numpy as np
 
-from .jit import njit
+from .jit import njit, njit_inline
+
+
+@njit_inline
+def add_wrench(X, Y, Z, L, M, N, fx, fy, fz, rx, ry, rz):
+    """The force (X, Y, Z) and moment (L, M, N) sums with the force (fx, fy, fz) applied at
+    r = (rx, ry, rz) added: F + f, M + r x f (the moment about the origin of r: the c.g.,
+    the sums of Eq. (force_moment))."""
+    return (
+        X + fx,
+        Y + fy,
+        Z + fz,
+        L + (ry * fz - rz * fy),
+        M + (rz * fx - rx * fz),
+        N + (rx * fy - ry * fx),
+    )
 
 
 @njit

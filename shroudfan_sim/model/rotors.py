@@ -52,6 +52,7 @@ import math
 
 import numpy as np
 
+from .frames import add_wrench
 from .ground import tau_of
 from .hull import duct_lift
 from .jit import njit, njit_inline
@@ -557,12 +558,7 @@ def rotor_loads(P, j, rates, lam, pts):
             fx = -tang * etx * wr
             fy = -tang * ety * wr
             fz = -lift * wr
-            Fx += fx
-            Fy += fy
-            Fz += fz
-            Mx += y * fz - zj * fy
-            My += zj * fx - x * fz
-            Mz += x * fy - y * fx
+            Fx, Fy, Fz, Mx, My, Mz = add_wrench(Fx, Fy, Fz, Mx, My, Mz, fx, fy, fz, x, y, zj)
             Qs += rr * tang * wr
     return Fx, Fy, Fz, Mx, My, Mz, Qs, max_aoa
 

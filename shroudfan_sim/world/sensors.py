@@ -84,6 +84,7 @@ WGS84_E2 = WGS84_F * (2.0 - WGS84_F)
 
 RATE = interval(0.0, 10000.0, "(]")  # Hz, a sensor's sample rate
 LATENCY = within(0.0, 10.0)  # s, a sensor's delivery delay
+LATITUDE = within(-90.0, 90.0)  # deg, of the GNSS origin (fix.origin or Fix's origin)
 
 SCHEMA = [
     Field("imu.rate", "Hz", (), RATE),
@@ -131,7 +132,7 @@ def config_from_tree(tree, overrides=None) -> dict:
     if not values["range.range_min"] < values["range.range_max"]:
         raise ParameterError("'range.range_min': must be smaller than range.range_max")
     lat = float(values["fix.origin"][0])
-    if not -90.0 <= lat <= 90.0:
+    if not LATITUDE(lat):
         raise ParameterError("'fix.origin': latitude must be in [-90, 90] deg")
     return values
 
@@ -445,7 +446,7 @@ class Fix(Sensor):
         self.origin = tuple(float(a) for a in origin)
         if len(self.origin) != 3 or not all(math.isfinite(a) for a in self.origin):
             raise ValueError("origin must be (latitude deg, longitude deg, altitude m), finite")
-        if not -90.0 <= self.origin[0] <= 90.0:
+        if not LATITUDE(self.origin[0]):
             raise ValueError(f"origin latitude {self.origin[0]:g} deg outside [-90, 90]")
         h, vt = float(v["fix.horizontal_error"]), float(v["fix.vertical_error"])
         self.gm_sigma = np.array([h, h, vt])
