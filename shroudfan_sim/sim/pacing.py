@@ -60,9 +60,12 @@ class Pacer:
     def due(self, sim_time):
         """The wall-clock time (of ``clock``) at which ``sim_time`` is due, or None when the
         simulation runs as fast as possible."""
-        if self.real_time_factor <= 0.0:
+        return self._due(sim_time, self.real_time_factor)
+
+    def _due(self, sim_time, rtf):
+        if rtf <= 0.0:
             return None
-        return self.wall_start + (float(sim_time) - self.sim_start) / self.real_time_factor
+        return self.wall_start + (float(sim_time) - self.sim_start) / rtf
 
     def measure(self, sim_time):
         """The real-time factor achieved since the last restart (kept in ``measured``; left
@@ -76,12 +79,14 @@ class Pacer:
         """Wait until ``sim_time`` is due (at once when running as fast as possible), or until
         ``should_stop()``; ``period``: the sim seconds the last step took.  Returns whether
         this period was an overrun (it began more than one period of wall time late; each
-        is counted in ``overruns``)."""
-        target = self.due(sim_time)
+        is counted in ``overruns``).  The real-time factor is read once: another thread may
+        set a new one meanwhile (it applies from the next wait)."""
+        rtf = self.real_time_factor
+        target = self._due(sim_time, rtf)
         if target is None:
             return False
         lag = target - self.clock()
-        overran = lag < -float(period) / self.real_time_factor
+        overran = lag < -float(period) / rtf
         if overran:
             self.overruns += 1
         while lag > 0.0 and not (should_stop is not None and should_stop()):
