@@ -485,7 +485,7 @@ def tradeoff_lines(x, best, last):
 
 
 def main_whole_set(args, path):
-    from shroudfan_sim.scenarios.campaign import _client
+    from shroudfan_sim.scenarios.campaign import dask_client
 
     # the workers import shroudfan_sim from this tree, not an installed copy
     root = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
@@ -496,7 +496,7 @@ def main_whole_set(args, path):
         terms = [float(prm.load(path).values[k]) for k in TERMS]
     else:
         terms = [float(t) for t in args.terms.split(",")]
-    client, cluster = _client(args.scheduler, args.workers)
+    client, cluster = dask_client(args.scheduler, args.workers)
     try:
         x, best, last, history = whole_set_search(client, path, terms, rounds=args.rounds)
         file_ev = client.submit(evaluate_point, path, {}, pure=False).result()

@@ -51,7 +51,7 @@ ROTARY_KEYS = [
 ]
 GE_KEYS = [
     f"hull.ground.{c}[{m}][{n}]"
-    for c in prm._HULL_GE_LETTERS
+    for c in prm.GE_LETTER
     for m in range(3)
     for n in range(3)
     if not (c in prm.STRUCTURAL_ZEROS and m == 0)

@@ -40,8 +40,6 @@ from .schema import (
 )
 from .slots import CONTROL_NAMES, N_GEAR, Layout, group, scalar
 
-# kept until landing and campaign use the public names (model/schema.py)
-_any, _nonneg, _open, _pos = finite, nonneg, open_interval, positive
 
 
 @dataclass(frozen=True)

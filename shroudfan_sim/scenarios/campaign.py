@@ -32,7 +32,7 @@ import numpy as np
 
 from ..io.files import atomic_write, leftovers, read_text
 from ..model.params import ParameterError, config_file, read_yaml, validate_leaves
-from ..model.params import _nonneg
+from ..model.schema import Field, nonneg, positive
 
 FORMAT = "shroudfan_sim landing campaign 1"
 DEFAULT_CHUNK = 16  # landings per fly_batch call: the batch kernels' sweet spot on one core
@@ -42,12 +42,12 @@ MANIFEST = "campaign.json"
 MERGED = "landings.parquet"
 MAX_MANIFEST_BYTES = 16 * 2**20  # a campaign.json is a few kB
 
-# (dotted key, unit, shape, check, what the check is) of config/dispersions.yaml
+# the schema (model.schema.Field rows: dotted key, unit, shape, check) of config/dispersions.yaml
 SCHEMA = [
-    ("dispersions.start_offset", "m", (3,), _nonneg, ">= 0"),
-    ("dispersions.gust", "m/s", (), _nonneg, ">= 0"),
-    ("dispersions.gust_duration", "s", (), lambda x: x > 0.0, "> 0"),
-    ("dispersions.sensor_noise", "1", (), _nonneg, ">= 0"),
+    Field("dispersions.start_offset", "m", (3,), nonneg),
+    Field("dispersions.gust", "m/s", (), nonneg),
+    Field("dispersions.gust_duration", "s", (), positive),
+    Field("dispersions.sensor_noise", "1", (), nonneg),
 ]
 
 
@@ -458,7 +458,7 @@ def _duration(s):
     return f"{s // 3600} h {s % 3600 // 60:02d} min"
 
 
-def _client(scheduler, workers):
+def dask_client(scheduler, workers):
     """(client, cluster or None): a Client of the cluster at ``scheduler``, or of an embedded
     LocalCluster of ``workers`` processes (default: the cores), one thread each."""
     import logging
@@ -517,7 +517,7 @@ def run(spec: Spec, out, scheduler=None, workers=None, command=None, progress=Tr
     if todo:
         bar = Progress(n, sum(len(by_chunk[c]) for c in done)) if progress else None
         token = hashlib.sha256(json.dumps(spec.inputs(), sort_keys=True).encode()).hexdigest()[:12]
-        client, cluster = _client(scheduler, workers)
+        client, cluster = dask_client(scheduler, workers)
         futures, chunk_of = [], {}
         try:
             from distributed import as_completed

@@ -38,7 +38,7 @@ from ..model import trim as trim_mod
 from ..world import wind as windmod
 from ..model.frames import euler_to_dcm, quat_to_dcm_batch
 from ..model.params import ParameterError, config_file, read_yaml, validate_leaves
-from ..model.params import _any as _finite, _nonneg, _open, _pos
+from ..model.schema import Field, finite, nonneg, open_interval, positive
 from ..sim.engine import Engine, FlightDeck, sample_wind
 from ..world.sensors import DeckRelative
 from ..model.slots import CONTROLS, ENV, GROUND, OUT, STATE
@@ -72,43 +72,43 @@ __all__ = [
 ]
 
 
-# (dotted key, unit, shape, check, what the check is) of config/landing.yaml
+# the schema (model.schema.Field rows: dotted key, unit, shape, check) of config/landing.yaml
 SCHEMA = [
-    ("ship.speed", "m/s", (), _nonneg, ">= 0"),
-    ("ship.wave_from_relative", "deg", (), _finite, "finite"),
-    ("approach.start_offset", "m", (3,), _finite, "finite"),
-    ("approach.speed", "m/s", (), _pos, "> 0"),
-    ("approach.min_time", "s", (), _pos, "> 0"),
-    ("station.height", "m", (), _pos, "> 0"),
-    ("station.min_time", "s", (), _nonneg, ">= 0"),
-    ("station.tracker_frequency", "rad/s", (), _pos, "> 0"),
-    ("station.tracker_damping", "1", (), _pos, "> 0"),
-    ("station.integral_weights", "1/(m^2 s^2)", (3,), _nonneg, ">= 0"),
-    ("station.integral_limit", "m s", (), _pos, "> 0"),
-    ("station.position_weights", "1/m^2", (3,), _pos, "> 0"),
-    ("descent.low_hover_height", "m", (), _pos, "> 0"),
-    ("descent.rate", "m/s", (), _pos, "> 0"),
-    ("descent.blend_time", "s", (), _pos, "> 0"),
-    ("descent.dwell", "s", (), _nonneg, ">= 0"),
-    ("descent.max_wait", "s", (), _nonneg, ">= 0"),
-    ("descent.position_gate", "m", (), _pos, "> 0"),
-    ("quiescence.window", "s", (), _pos, "> 0"),
-    ("quiescence.heave_rate", "m/s", (), _pos, "> 0"),
-    ("quiescence.tilt", "rad", (), _pos, "> 0"),
-    ("touchdown.sink_rate", "m/s", (), _pos, "> 0"),
-    ("touchdown.weight_on_wheels", "1", (), _open(0.0, 1.0), "in (0, 1)"),
-    ("touchdown.flat_pitch", "rad", (), _finite, "finite"),
-    ("touchdown.settle_time", "s", (), _pos, "> 0"),
-    ("scenario.duration", "s", (), _pos, "> 0"),
-    ("scenario.rate", "Hz", (), _pos, "> 0"),
-    ("scenario.control_rate", "Hz", (), _pos, "> 0"),
-    ("limits.sink_rate", "m/s", (), _pos, "> 0"),
-    ("limits.lateral_speed", "m/s", (), _pos, "> 0"),
-    ("limits.position_error", "m", (), _pos, "> 0"),
-    ("limits.attitude", "rad", (), _pos, "> 0"),
-    ("limits.bounce_height", "m", (), _nonneg, ">= 0"),
-    ("limits.slide", "m", (), _nonneg, ">= 0"),
-    ("limits.tip", "rad", (), _pos, "> 0"),
+    Field("ship.speed", "m/s", (), nonneg),
+    Field("ship.wave_from_relative", "deg", (), finite),
+    Field("approach.start_offset", "m", (3,), finite),
+    Field("approach.speed", "m/s", (), positive),
+    Field("approach.min_time", "s", (), positive),
+    Field("station.height", "m", (), positive),
+    Field("station.min_time", "s", (), nonneg),
+    Field("station.tracker_frequency", "rad/s", (), positive),
+    Field("station.tracker_damping", "1", (), positive),
+    Field("station.integral_weights", "1/(m^2 s^2)", (3,), nonneg),
+    Field("station.integral_limit", "m s", (), positive),
+    Field("station.position_weights", "1/m^2", (3,), positive),
+    Field("descent.low_hover_height", "m", (), positive),
+    Field("descent.rate", "m/s", (), positive),
+    Field("descent.blend_time", "s", (), positive),
+    Field("descent.dwell", "s", (), nonneg),
+    Field("descent.max_wait", "s", (), nonneg),
+    Field("descent.position_gate", "m", (), positive),
+    Field("quiescence.window", "s", (), positive),
+    Field("quiescence.heave_rate", "m/s", (), positive),
+    Field("quiescence.tilt", "rad", (), positive),
+    Field("touchdown.sink_rate", "m/s", (), positive),
+    Field("touchdown.weight_on_wheels", "1", (), open_interval(0.0, 1.0)),
+    Field("touchdown.flat_pitch", "rad", (), finite),
+    Field("touchdown.settle_time", "s", (), positive),
+    Field("scenario.duration", "s", (), positive),
+    Field("scenario.rate", "Hz", (), positive),
+    Field("scenario.control_rate", "Hz", (), positive),
+    Field("limits.sink_rate", "m/s", (), positive),
+    Field("limits.lateral_speed", "m/s", (), positive),
+    Field("limits.position_error", "m", (), positive),
+    Field("limits.attitude", "rad", (), positive),
+    Field("limits.bounce_height", "m", (), nonneg),
+    Field("limits.slide", "m", (), nonneg),
+    Field("limits.tip", "rad", (), positive),
 ]
 
 
