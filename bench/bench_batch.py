@@ -34,7 +34,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
-from shroudfan_sim.model import dynamics as dyn  # noqa: E402
+from shroudfan_sim.model import dynamics  # noqa: E402
 from shroudfan_sim.model import ground as gnd  # noqa: E402
 from shroudfan_sim.model import rotors as rot  # noqa: E402
 from shroudfan_sim.model.atmosphere import G0, density  # noqa: E402
@@ -112,7 +112,7 @@ def run(kernel, P, X0, U, E0, nsteps, gust, mean_wind):
     """Fresh copies of the scenario, nsteps steps in chunks of CHUNK with the wind updated;
     returns (seconds, mean regime iterations of the first stage of each step, final X)."""
     X, E = X0.copy(), E0.copy()
-    OUT_ = np.zeros((X.shape[0], dyn.NOUT))
+    OUT_ = np.zeros((X.shape[0], dynamics.NOUT))
     its = 0.0
     t0 = time.perf_counter()
     for k in range(nsteps // CHUNK):
@@ -133,7 +133,7 @@ def throughput(veh, ns, quick):
         nsteps = max(CHUNK, (work // n) // CHUNK * CHUNK)
         gust = gusts(n, nsteps // CHUNK)
         res = []
-        for kernel in (dyn.step_batch, dyn.step_batch_parallel):
+        for kernel in (dynamics.step_batch, dynamics.step_batch_parallel):
             run(kernel, P, X0, U, E0, CHUNK, gust, mean_wind)  # compile / warm up
             best, its = math.inf, 0.0
             for _ in range(4 if quick else 5):  # best of: other load on the machine
@@ -149,8 +149,8 @@ def throughput(veh, ns, quick):
 def _inputs(X, U, E, P, A):
     """The arguments of the sub-kernels for each state, as _loads computes them:
     A[i] = (ua, va, wa, p, q, r, lx, ly, lz, h, hdot, tau, rho, w_i)."""
-    out = np.zeros(dyn.NOUT)
-    xd = np.zeros(dyn.NSTATE)
+    out = np.zeros(dynamics.NOUT)
+    xd = np.zeros(dynamics.NSTATE)
     for i in range(X.shape[0]):
         x = X[i]
         C = dcm_from_quat(x[SI.quat_w], x[SI.quat_x], x[SI.quat_y], x[SI.quat_z])
@@ -162,7 +162,7 @@ def _inputs(X, U, E, P, A):
         A[i, AI.p] = x[SI.rates_p]
         A[i, AI.q] = x[SI.rates_q]
         A[i, AI.r] = x[SI.rates_r]
-        dyn.derivs(x, U[i], E[i], P, out, xd)
+        dynamics.derivs(x, U[i], E[i], P, out, xd)
         A[i, AI.lx] = out[OI.lambda_x]
         A[i, AI.ly] = out[OI.lambda_y]
         A[i, AI.lz] = out[OI.lambda_z]
@@ -369,12 +369,12 @@ def _t_anchors(X, E, P, reps):
 
 @njit
 def _t_derivs(X, U, E, P, reps):
-    out = np.zeros(dyn.NOUT)
-    xd = np.zeros(dyn.NSTATE)
+    out = np.zeros(dynamics.NOUT)
+    xd = np.zeros(dynamics.NSTATE)
     s = 0.0
     for _ in range(reps):
         for i in range(X.shape[0]):
-            dyn.derivs(X[i], U[i], E[i], P, out, xd)
+            dynamics.derivs(X[i], U[i], E[i], P, out, xd)
             s += xd[SI.velocity_w]
     return s
 
@@ -398,10 +398,10 @@ def profile(veh, quick):
     gust = gusts(n, 4)
     samples_X, samples_E, samples_U = [], [], []
     X, E = X0.copy(), E0.copy()
-    OUT_ = np.zeros((n, dyn.NOUT))
+    OUT_ = np.zeros((n, dynamics.NOUT))
     for k in range(4):
         E[:, WIND] = np.array([-8.0, 0.0, 0.0]) + gust[k]
-        dyn.step_batch(X, U, E, P, DT, CHUNK, OUT_)
+        dynamics.step_batch(X, U, E, P, DT, CHUNK, OUT_)
         samples_X.append(X.copy())
         samples_E.append(E.copy())
         samples_U.append(U.copy())
@@ -431,10 +431,10 @@ def profile(veh, quick):
     f["contact_loads"] = ns(_best(_t_contact, X, E, P, reps))
     f["update_anchors (per step)"] = ns(_best(_t_anchors, X, E, P, reps))
     f["derivs"] = ns(_best(_t_derivs, X, U, E, P, reps))
-    _, its, _ = run(dyn.step_batch, P, X0, U, E0, 40, gusts(n, 4), np.array([-8.0, 0.0, 0.0]))
+    _, its, _ = run(dynamics.step_batch, P, X0, U, E0, 40, gusts(n, 4), np.array([-8.0, 0.0, 0.0]))
     nstep = 100 if quick else 300
     g = gusts(n, nstep // CHUNK)
-    t = min(run(dyn.step_batch, P, X0, U, E0, nstep, g, [-8.0, 0, 0])[0] for _ in range(3))
+    t = min(run(dynamics.step_batch, P, X0, U, E0, nstep, g, [-8.0, 0, 0])[0] for _ in range(3))
     f["rk4 step / 4"] = t / (n * nstep) / 4 * 1e9
     return f, float(B[:, BI.it].mean()), its, float(in_ge.mean())
 
@@ -472,22 +472,22 @@ def _rb_derivs(x, F, M, P, xd):
 def _rb_step(x, F, M, P, dt, work):
     k1, k2, k3, k4, xs = work[0], work[1], work[2], work[3], work[4]
     _rb_derivs(x, F, M, P, k1)
-    for i in range(dyn.NSTATE):
+    for i in range(dynamics.NSTATE):
         xs[i] = x[i] + 0.5 * dt * k1[i]
     _rb_derivs(xs, F, M, P, k2)
-    for i in range(dyn.NSTATE):
+    for i in range(dynamics.NSTATE):
         xs[i] = x[i] + 0.5 * dt * k2[i]
     _rb_derivs(xs, F, M, P, k3)
-    for i in range(dyn.NSTATE):
+    for i in range(dynamics.NSTATE):
         xs[i] = x[i] + dt * k3[i]
     _rb_derivs(xs, F, M, P, k4)
-    for i in range(dyn.NSTATE):
+    for i in range(dynamics.NSTATE):
         x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
 @njit
 def rigid_batch(X, F, M, P, dt, nsteps):
-    work = np.zeros((5, dyn.NSTATE))
+    work = np.zeros((5, dynamics.NSTATE))
     for i in range(X.shape[0]):
         for _ in range(nsteps):
             _rb_step(X[i], F[i], M[i], P, dt, work)
@@ -496,7 +496,7 @@ def rigid_batch(X, F, M, P, dt, nsteps):
 @njit_parallel
 def rigid_batch_parallel(X, F, M, P, dt, nsteps):
     for i in prange(X.shape[0]):
-        work = np.zeros((5, dyn.NSTATE))
+        work = np.zeros((5, dynamics.NSTATE))
         for _ in range(nsteps):
             _rb_step(X[i], F[i], M[i], P, dt, work)
 

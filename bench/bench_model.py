@@ -28,7 +28,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
-from shroudfan_sim.model import dynamics as dyn  # noqa: E402
+from shroudfan_sim.model import dynamics  # noqa: E402
 from shroudfan_sim.model.atmosphere import G0  # noqa: E402
 from shroudfan_sim.model.jit import ENABLED, njit  # noqa: E402
 from shroudfan_sim.model.vehicle import Vehicle  # noqa: E402
@@ -36,11 +36,11 @@ from shroudfan_sim.model.vehicle import Vehicle  # noqa: E402
 
 @njit
 def _eval_loop(x, U, E, P, n):
-    out = np.zeros(dyn.NOUT)
-    xd = np.zeros(dyn.NSTATE)
+    out = np.zeros(dynamics.NOUT)
+    xd = np.zeros(dynamics.NSTATE)
     s = 0.0
     for _ in range(n):
-        dyn.derivs(x, U, E, P, out, xd)
+        dynamics.derivs(x, U, E, P, out, xd)
         s += xd[5]
     return s
 
@@ -167,15 +167,15 @@ def main(argv=None):
     X0 = np.tile(x, (n_batch, 1))
     UU = np.tile(U1, (n_batch, 1))
     E0 = np.tile(E, (n_batch, 1))
-    OUT = np.zeros((n_batch, dyn.NOUT))
-    dyn.step_batch(X0.copy(), UU, E0.copy(), veh.P, 0.0025, 1, OUT)
-    dyn.step_batch_parallel(X0.copy(), UU, E0.copy(), veh.P, 0.0025, 1, OUT)
+    OUT = np.zeros((n_batch, dynamics.NOUT))
+    dynamics.step_batch(X0.copy(), UU, E0.copy(), veh.P, 0.0025, 1, OUT)
+    dynamics.step_batch_parallel(X0.copy(), UU, E0.copy(), veh.P, 0.0025, 1, OUT)
     nst = 5 if a.quick else 20
     t1 = best_of(
-        lambda: dyn.step_batch(X0.copy(), UU, E0.copy(), veh.P, 0.0025, nst, OUT), repeat=3
+        lambda: dynamics.step_batch(X0.copy(), UU, E0.copy(), veh.P, 0.0025, nst, OUT), repeat=3
     )
     t2 = best_of(
-        lambda: dyn.step_batch_parallel(X0.copy(), UU, E0.copy(), veh.P, 0.0025, nst, OUT),
+        lambda: dynamics.step_batch_parallel(X0.copy(), UU, E0.copy(), veh.P, 0.0025, nst, OUT),
         repeat=3,
     )
     print(f"\nbatch of {n_batch} vehicles in ground effect (h/R = 1, 20 m/s)")

@@ -8,7 +8,7 @@ import sys
 import numpy as np
 import pytest
 
-from shroudfan_sim.model import dynamics as dyn
+from shroudfan_sim.model import dynamics
 from shroudfan_sim.model import ground as gnd
 from shroudfan_sim.model.vehicle import make_env, make_state
 
@@ -50,8 +50,8 @@ def test_batched_equals_looped(vehicle):
     Xa, Ea = X.copy(), E.copy()
     vehicle.step_batch(Xa, U, Ea, 0.0025, 20)
     Xp, Ep = X.copy(), E.copy()
-    OUTp = np.zeros((len(X), dyn.NOUT))
-    dyn.step_batch_parallel(Xp, U, Ep, vehicle.P, 0.0025, 20, OUTp)
+    OUTp = np.zeros((len(X), dynamics.NOUT))
+    dynamics.step_batch_parallel(Xp, U, Ep, vehicle.P, 0.0025, 20, OUTp)
     assert np.array_equal(Xa, Xp)
     for i in range(len(X)):
         xi, ei = X[i : i + 1].copy(), E[i : i + 1].copy()

@@ -8,7 +8,7 @@ import sys
 import numpy as np
 import pytest
 
-from shroudfan_sim.model import dynamics as dyn
+from shroudfan_sim.model import dynamics
 from shroudfan_sim.model.params import CONTROL_NAMES
 from shroudfan_sim.scenarios import demo, landing
 from shroudfan_sim.sim.engine import Engine, FlightDeck
@@ -37,9 +37,9 @@ def test_the_same_case_through_the_three_callers_is_the_same_bit_for_bit(vehicle
     n = 3
     engine = Engine(vehicle, c.dt, c.P)
     X, U, E = np.tile(X0, (n, 1)), np.tile(U0, (n, 1)), np.tile(E0, (n, 1))
-    OUT, U_cmd = np.zeros((n, dyn.NOUT)), np.tile(cmd, (n, 1))
+    OUT, U_cmd = np.zeros((n, dynamics.NOUT)), np.tile(cmd, (n, 1))
     # demo.fly's use: N = 1, one step per call
-    x, u, e, out = X0.copy(), U0[None].copy(), E0.copy(), np.zeros((1, dyn.NOUT))
+    x, u, e, out = X0.copy(), U0[None].copy(), E0.copy(), np.zeros((1, dynamics.NOUT))
     for _ in range(STEPS):
         engine.step(X, U, U_cmd, E, OUT, 1)
         engine.step(x, u, cmd[None], e, out, 1)
@@ -55,10 +55,10 @@ class _Spy:
     steps; optionally a NaN put into row 0's state after call ``poison``."""
 
     def __init__(self, monkeypatch, poison=None):
-        self.kernel = dyn.step_batch
+        self.kernel = dynamics.step_batch
         self.calls = []
         self.poison = poison
-        monkeypatch.setattr(dyn, "step_batch", self)
+        monkeypatch.setattr(dynamics, "step_batch", self)
 
     def __call__(self, X, U, E, P, dt, nsteps, OUT):
         self.calls.append((sys._getframe(1).f_globals["__name__"], U.copy(), nsteps, len(X)))

@@ -82,7 +82,7 @@ def test_the_autopilot_tracks_a_deck_moving_with_the_ship(vehicle):
     """TrimLQR about the station-keeping trim (ship speed, wind over deck) holds a target moving
     at the ship's velocity with no steady error (the velocity reference is in its state)."""
     from shroudfan_sim.control.autopilot import TrimLQR
-    from shroudfan_sim.model import dynamics as dyn
+    from shroudfan_sim.model import dynamics
     from shroudfan_sim.model import trim
     from shroudfan_sim.model.vehicle import make_env
 
@@ -96,13 +96,13 @@ def test_the_autopilot_tracks_a_deck_moving_with_the_ship(vehicle):
         euler=(th[0], th[1], 0.0),
     )[None].copy()
     E = make_env(wind_ned=(-5.0, -3.0, 0.0))[None].copy()
-    out = np.zeros((1, dyn.NOUT))
+    out = np.zeros((1, dynamics.NOUT))
     dt = 1 / 400
     for k in range(4000):  # 10 s
         t = k * dt
         if k % 4 == 0:
             u = reg.track(x[0], np.array([1.0, 0.5, -20.0]) + vs * t, vs, 0.0)
-        dyn.step_batch(x, u[None], E, vehicle.P, dt, 1, out)
+        dynamics.step_batch(x, u[None], E, vehicle.P, dt, 1, out)
     t = 4000 * dt
     err = x[0, 0:3] - (np.array([1.0, 0.5, -20.0]) + vs * t)
     assert np.linalg.norm(err) < 0.1

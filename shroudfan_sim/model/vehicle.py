@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from . import dynamics as dyn
+from . import dynamics
 from . import ground as gnd
 from .frames import dcm_from_quat, euler_from_quat, inclined_ground_normal, quat_from_euler
 from .params import VehicleParams, free_rotor, load
@@ -127,25 +127,25 @@ class Vehicle:
     # -- batches: leading dimension N ----------------------------------------------------
     def evaluate_batch(self, X, U, E):
         """Loads and derivatives of N vehicles in the 13-state (quaternion) form."""
-        return self._evaluate(dyn.evaluate_batch, X, U, E)
+        return self._evaluate(dynamics.evaluate_batch, X, U, E)
 
     def evaluate_euler_batch(self, X, U, E):
         """Paper's 12-state Euler form (u, v, w, phi, theta, psi, p, q, r, x, y, z)."""
-        return self._evaluate(dyn.evaluate_euler_batch, X, U, E)
+        return self._evaluate(dynamics.evaluate_euler_batch, X, U, E)
 
     def _evaluate(self, kernel, X, U, E):
         X = np.ascontiguousarray(X, dtype=float)
-        U = np.ascontiguousarray(np.broadcast_to(U, (X.shape[0], dyn.NCTRL)), dtype=float)
-        E = np.ascontiguousarray(np.broadcast_to(E, (X.shape[0], dyn.NENV)), dtype=float)
-        OUT = np.zeros((X.shape[0], dyn.NOUT))
+        U = np.ascontiguousarray(np.broadcast_to(U, (X.shape[0], dynamics.NCTRL)), dtype=float)
+        E = np.ascontiguousarray(np.broadcast_to(E, (X.shape[0], dynamics.NENV)), dtype=float)
+        OUT = np.zeros((X.shape[0], dynamics.NOUT))
         XD = np.zeros_like(X)
         kernel(X, U, E, self.P, OUT, XD)
         return OUT, XD
 
     def step_batch(self, X, U, E, dt, nsteps=1):
         """Advance in place (X and E are modified: the deck moves with its rates)."""
-        OUT = np.zeros((X.shape[0], dyn.NOUT))
-        dyn.step_batch(X, U, E, self.P, float(dt), int(nsteps), OUT)
+        OUT = np.zeros((X.shape[0], dynamics.NOUT))
+        dynamics.step_batch(X, U, E, self.P, float(dt), int(nsteps), OUT)
         return OUT
 
     def simulate(self, x0, controls, env, dt, duration):
@@ -154,11 +154,11 @@ class Vehicle:
         X = np.array(x0, dtype=float).reshape(1, -1)
         U = np.array(controls, dtype=float).reshape(1, -1)
         E = np.array(env, dtype=float).reshape(1, -1)
-        traj = np.zeros((n + 1, dyn.NSTATE))
+        traj = np.zeros((n + 1, dynamics.NSTATE))
         traj[0] = X[0]
-        OUT = np.zeros((1, dyn.NOUT))
+        OUT = np.zeros((1, dynamics.NOUT))
         for i in range(n):
-            dyn.step_batch(X, U, E, self.P, float(dt), 1, OUT)
+            dynamics.step_batch(X, U, E, self.P, float(dt), 1, OUT)
             traj[i + 1] = X[0]
         return np.arange(n + 1) * dt, traj
 

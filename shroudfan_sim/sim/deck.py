@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-from ..model import dynamics as dyn
+from ..model import dynamics
 from ..model.atmosphere import G0
 from ..model.frames import enu_to_ned, ned_to_enu, quat_enu_flu_to_ned_frd, quat_from_rotvec
 from ..model.frames import quat_mul, quat_to_dcm
@@ -93,7 +93,7 @@ class DeckTracker:
             return self.E[0, _GS]
         row, t0 = self._kept
         if t != t0:
-            row = dyn.env_at(row, t - t0)
+            row = dynamics.env_at(row, t - t0)
             self._kept = (row, t)
         return row[_GS]
 

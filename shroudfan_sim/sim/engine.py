@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model import dynamics as dyn
+from ..model import dynamics
 from ..model import ground as gnd
 from ..model.frames import quat_to_dcm_batch
 from ..model.slots import ENV, OUT, STATE
@@ -146,14 +146,14 @@ class Engine:
         their state before the step."""
         n = 1 if self.actuate(U, U_cmd) else int(k)
         X_good = X.copy()
-        dyn.step_batch(X, U, E, self.P, self.dt, n, OUT)
+        dynamics.step_batch(X, U, E, self.P, self.dt, n, OUT)
         return n, self.check(X, OUT, X_good)
 
     def check(self, X, OUT, X_good=None):
         """Health of the rows (dynamics.state_check's figures; one compiled call for one row,
         vectorised for more); with X_good the non-finite rows are restored from it."""
         if len(X) == 1:
-            ok, sp, rt = dyn.state_check(X[0], OUT[0])
+            ok, sp, rt = dynamics.state_check(X[0], OUT[0])
             finite, speed, rate = np.array([ok]), np.array([sp]), np.array([rt])
         else:
             finite = np.isfinite(X).all(axis=1) & np.isfinite(OUT[:, _FS]).all(axis=1)

@@ -52,7 +52,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..model import dynamics as dyn
+from ..model import dynamics
 from ..model.contact import contact_points
 from ..model import ground as gnd
 from ..model import params as prm
@@ -236,7 +236,7 @@ class SimCore:
         )
         if self.sensors is not None:
             self.sensors.mass = self.vehicle.params.values["mass.weight"] / G0
-        self._out_now = np.zeros((1, dyn.NOUT))  # the loads at the state the sensors sample
+        self._out_now = np.zeros((1, dynamics.NOUT))  # the loads at the state the sensors sample
         self._xdot = np.zeros(STATE.N)
         self._index = {n: i for i, n in enumerate(CONTROL_NAMES)}
         self.counters = Counters()
@@ -369,7 +369,7 @@ class SimCore:
         self.X = x[None].copy()
         self.U_cmd = self.u_trim.copy()
         self.U = self.u_trim.copy()
-        self.OUT = np.zeros((1, dyn.NOUT))
+        self.OUT = np.zeros((1, dynamics.NOUT))
         self.last_command_t = 0.0
         if self.wind is not None and hasattr(self.wind, "reset"):
             self.wind.reset()
@@ -646,7 +646,7 @@ class SimCore:
         """The due sensors measure the present state (with the loads evaluated at it: OUT
         holds those of the last step's start)."""
         s = self.sensors
-        dyn.derivs(self.X[0], self.U, self.E[0], self.P, self._out_now[0], self._xdot)
+        dynamics.derivs(self.X[0], self.U, self.E[0], self.P, self._out_now[0], self._xdot)
         g = self.deck_row()[None]  # (the range sensor sees the ground in E: the sea beyond)
         due = self.t >= s["deck_relative"].next_time - 1e-9  # (the deck attitude only then)
         q = self.deck_quat_ned()[None] if due else None
