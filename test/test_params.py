@@ -126,3 +126,12 @@ def test_schema_checks_name_their_range():
         sch.validate_leaves(bad, [f])
     with pytest.raises(sch.ParameterError, match=r"missing key 'a\.c'"):
         sch.with_values(tree, {"a.c": 1.0})
+
+
+def test_a_yaml_larger_than_the_bound_is_refused(tmp_path):
+    # a well-formed file padded past 1 MB with a comment: refused before it is parsed
+    p = tmp_path / "big.yaml"
+    p.write_text("mass: {}\n# " + "x" * 2**20 + "\n", encoding="utf-8")
+    with pytest.raises(prm.ParameterError) as exc:
+        prm.load(str(p))
+    assert str(exc.value) == f"vehicle file '{p}': larger than 1 MB"

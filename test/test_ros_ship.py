@@ -1,5 +1,5 @@
 """ship_node (issue 10, item 1's ROS part): real processes, real messages, each test on its
-own ROS domain.  The node's messages are checked against model.ship at their stamps, and
+own ROS domain.  The node's messages are checked against world.ship at their stamps, and
 sim_node rides the deck that ship_node publishes."""
 
 import math
@@ -18,6 +18,7 @@ from nav_msgs.msg import Odometry  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 
 from shroudfan_sim.model import frames  # noqa: E402
+from shroudfan_sim.world import deck_replay  # noqa: E402
 from shroudfan_sim.world import ship as ship_mod  # noqa: E402
 
 # the deck-pose rejection counters of sim_node's /diagnostics "inputs" status
@@ -150,8 +151,8 @@ def test_ship_node_replays_a_csv_and_runs_on_wall_time(tmp_path):
     ship = model_ship(3, 4.0, 1.0, 0.0, 2, 0.0, 0.0)
     t = np.arange(0.0, 6.0, 0.05)
     path = tmp_path / "deck.csv"
-    ship_mod.write_deck_csv(path, ship.spot(t))
-    replay = ship_mod.DeckReplay.from_csv(path)
+    deck_replay.write_deck_csv(path, ship.spot(t))
+    replay = deck_replay.DeckReplay.from_csv(path)
     lever = -np.asarray(ship_mod.default_config()["deck.spot"], dtype=float)
     dom = domain_id(611)
     with node_and_listener("ship_node", dom, [("replay_csv", str(path)), ("rate_hz", 100)]) as (

@@ -1,14 +1,17 @@
-"""Ship motion in a seaway (model/ship.py): spectra, encounter frequency, deck-plane
-kinematics, reproducibility, CSV replay, the configuration's validation."""
+"""Ship motion in a seaway (world/ship.py): spectra, encounter frequency, deck-plane
+kinematics, reproducibility, CSV replay (world/deck_replay.py), the configuration's
+validation."""
 
 import copy
 import math
+import time
 
 import numpy as np
 import pytest
 from scipy.signal import welch
 
 from shroudfan_sim.model import frames, ground
+from shroudfan_sim.world import deck_replay as DR
 from shroudfan_sim.world import ship as S
 from shroudfan_sim.model.params import ParameterError
 from shroudfan_sim.model.slots import GROUND
@@ -213,8 +216,8 @@ def test_csv_replay_round_trip(tmp_path):
     t = np.arange(0.0, 120.0, 0.1)
     rec = ship.spot(t)
     path = tmp_path / "deck.csv"
-    S.write_deck_csv(path, rec)
-    rp = S.DeckReplay.from_csv(path)
+    DR.write_deck_csv(path, rec)
+    rp = DR.DeckReplay.from_csv(path)
     back = rp.spot(t)
     assert np.allclose(back.position, rec.position, atol=1e-9)
     assert np.allclose(np.angle(np.exp(1j * (back.euler - rec.euler))), 0.0, atol=1e-9)
@@ -232,26 +235,26 @@ def test_csv_replay_round_trip(tmp_path):
         end.velocity, 0.0
     )
     with pytest.raises(ValueError, match="outside"):
-        S.DeckReplay.from_csv(path, hold=False).spot(500.0)
+        DR.DeckReplay.from_csv(path, hold=False).spot(500.0)
 
 
 def test_csv_errors_name_the_problem(tmp_path):
     p = tmp_path / "bad.csv"
     p.write_text("t,n,e,d,roll,pitch\n0,0,0,0,0,0\n")
     with pytest.raises(ValueError, match="yaw"):
-        S.DeckReplay.from_csv(p)
+        DR.DeckReplay.from_csv(p)
     p.write_text(
         "t,n,e,d,roll,pitch,yaw\n"
         + "".join(f"{i},0,0,0,0,0,{'x' if i == 3 else 0}\n" for i in range(6))
     )
     with pytest.raises(ValueError, match="line 5"):
-        S.DeckReplay.from_csv(p)
+        DR.DeckReplay.from_csv(p)
     p.write_text(
         "t,n,e,d,roll,pitch,yaw\n"
         + "".join(f"{[0, 1, 1, 2, 3][i]},0,0,0,0,0,0\n" for i in range(5))
     )
     with pytest.raises(ValueError, match="increase"):
-        S.DeckReplay.from_csv(p)
+        DR.DeckReplay.from_csv(p)
 
 
 def test_statistics_grow_with_sea_state():
@@ -269,3 +272,29 @@ def test_statistics_grow_with_sea_state():
     ship = S.Ship(sea_state=5, seed=4)
     rec = ship.motions(np.arange(0, 20000.0, 0.5))[0]
     assert rec[:, 2].std() == pytest.approx(ship.statistics()["heave"]["rms"], rel=0.05)
+
+
+def test_replay_csv_without_end_is_refused_promptly():
+    # /dev/zero never ends: the read stops at the size bound with a one-line error
+    t0 = time.monotonic()
+    with pytest.raises(ValueError) as exc:
+        DR.DeckReplay.from_csv("/dev/zero")
+    assert time.monotonic() - t0 < 30.0
+    msg = str(exc.value)
+    assert "\n" not in msg and msg == "/dev/zero: larger than 64 MB"
+
+
+def test_replay_csv_larger_than_the_bound_is_refused(tmp_path):
+    p = tmp_path / "huge.csv"
+    with open(p, "wb") as f:  # sparse: no disk used
+        f.write(b"t,n,e,d,roll,pitch,yaw\n")
+        f.truncate(64 * 2**20 + 1)
+    with pytest.raises(ValueError, match=r"huge\.csv: larger than 64 MB$"):
+        DR.DeckReplay.from_csv(p)
+
+
+def test_replay_csv_not_utf8_names_the_file(tmp_path):
+    p = tmp_path / "latin1.csv"
+    p.write_bytes(b"t,n,e,d,roll,pitch,yaw\n0,0,0,0,0,0,0\n# caf\xe9\n")
+    with pytest.raises(ValueError, match=r"latin1\.csv: not UTF-8 text \(byte 0xe9 on line 3\)"):
+        DR.DeckReplay.from_csv(p)

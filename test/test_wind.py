@@ -1,5 +1,6 @@
-"""Wind (model/wind.py): mean profile, MIL-F-8785C turbulence (Dryden exact filters, von
-Karman synthesis), 1-cosine gusts, air-wake models, the per-step wind at the vehicle."""
+"""Wind (world/wind.py): mean profile, MIL-F-8785C turbulence (Dryden exact filters, von
+Karman synthesis), 1-cosine gusts, air-wake models (world/airwake.py), the per-step wind at
+the vehicle."""
 
 import math
 
@@ -7,6 +8,7 @@ import numpy as np
 import pytest
 from scipy.signal import welch
 
+from shroudfan_sim.world import airwake as A
 from shroudfan_sim.world import ship as S
 from shroudfan_sim.world import wind as W
 
@@ -149,14 +151,14 @@ def test_gridded_airwake_exact_on_nodes_and_trilinear(tmp_path):
     rng = np.random.default_rng(0)
     vel = rng.normal(size=X.shape + (3,))
     sig = rng.uniform(0, 0.3, size=X.shape + (3,))
-    g = W.GriddedAirWake(x, y, z, vel, sig, azimuth=0.0)
+    g = A.GriddedAirWake(x, y, z, vel, sig, azimuth=0.0)
     nodes = np.stack([X, Y, Z], -1).reshape(-1, 3)
     v, s, inside = g.interpolate(nodes)
     assert inside.all()
     assert np.allclose(v, vel.reshape(-1, 3)) and np.allclose(s, sig.reshape(-1, 3))
     # a trilinear field is reproduced exactly between the nodes
     f = lambda p: (1 + 0.1 * p[..., 0]) * (2 - 0.05 * p[..., 1]) * (0.3 + 0.02 * p[..., 2])
-    lin = W.GriddedAirWake(x, y, z, np.repeat(f(np.stack([X, Y, Z], -1))[..., None], 3, -1))
+    lin = A.GriddedAirWake(x, y, z, np.repeat(f(np.stack([X, Y, Z], -1))[..., None], 3, -1))
     q = rng.uniform([-80, -10, -20], [-30, 10, -4], (50, 3))
     assert np.allclose(lin.interpolate(q)[0][:, 0], f(q))
     # outside the grid: no perturbation
@@ -164,7 +166,7 @@ def test_gridded_airwake_exact_on_nodes_and_trilinear(tmp_path):
     assert np.allclose(dv, 0) and np.allclose(ds, 0)
     # NPZ and CSV round trips
     g.save_npz(tmp_path / "wake.npz")
-    g2 = W.GriddedAirWake.load(tmp_path / "wake.npz")
+    g2 = A.GriddedAirWake.load(tmp_path / "wake.npz")
     assert np.allclose(g2.interpolate(q)[0], g.interpolate(q)[0])
     order = rng.permutation(len(nodes))
     rows = np.concatenate([nodes, vel.reshape(-1, 3), sig.reshape(-1, 3)], 1)[order]
@@ -172,17 +174,17 @@ def test_gridded_airwake_exact_on_nodes_and_trilinear(tmp_path):
         fh.write("# azimuth_deg: 30\nx,y,z,u,v,w,sigma_u,sigma_v,sigma_w\n")
         for r in rows:
             fh.write(",".join(repr(float(c)) for c in r) + "\n")
-    g3 = W.GriddedAirWake.load(tmp_path / "wake.csv")
+    g3 = A.GriddedAirWake.load(tmp_path / "wake.csv")
     assert g3.azimuth == pytest.approx(math.radians(30))
     assert np.allclose(g3.interpolate(q)[1], g.interpolate(q)[1])
     with open(tmp_path / "bad.csv", "w") as fh:
         fh.write("x,y,z,u,v\n0,0,0,1,1\n")
     with pytest.raises(ValueError, match="missing column"):
-        W.GriddedAirWake.load(tmp_path / "bad.csv")
+        A.GriddedAirWake.load(tmp_path / "bad.csv")
 
 
 def test_builtin_wake_deficit_and_recovery():
-    wk = W.HangarWake()
+    wk = A.HangarWake()
     H, xh, zd = wk.H, wk.xh, wk.z_deck
     vrel = np.array([-15.0, 0.0, 0.0])  # 15 m/s head wind over deck
 

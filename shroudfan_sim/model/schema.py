@@ -24,6 +24,8 @@ from typing import Callable
 import numpy as np
 import yaml
 
+from ..io.files import NotUtf8, TooLarge, read_text
+
 
 class ParameterError(ValueError):
     """A vehicle or node parameter is missing, mistyped or non-physical (message names the key)."""
@@ -179,16 +181,22 @@ def config_file(name: str) -> str:
     raise ParameterError(f"config/{name} not found next to the package nor in its share directory")
 
 
+# the largest configuration file read (bytes); the packaged ones are under 20 kB
+YAML_LIMIT = 2**20
+
+
 def read_yaml(path, what):
-    """The parsed YAML of a configuration file; a one-line ParameterError naming ``what``
-    and the path when it cannot be read or parsed (every config/ file is read with it)."""
+    """The parsed YAML of a configuration file of at most YAML_LIMIT bytes; a one-line
+    ParameterError naming ``what`` and the path when it cannot be read, is larger, is not
+    UTF-8 or cannot be parsed (every config/ file is read with it)."""
     try:
-        with open(path, encoding="utf-8") as f:
-            return yaml.safe_load(f)
+        return yaml.safe_load(read_text(path, YAML_LIMIT))
     except OSError as exc:
         raise ParameterError(f"cannot read {what} '{path}': {exc.strerror}") from None
-    except UnicodeDecodeError:
+    except NotUtf8:
         raise ParameterError(f"{what} '{path}': not a text (UTF-8) YAML file") from None
+    except TooLarge as exc:
+        raise ParameterError(f"{what} '{path}': {exc}") from None
     except yaml.YAMLError as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise ParameterError(f"{what} '{path}' is not valid YAML: {first}") from None

@@ -115,11 +115,12 @@ def make_source(g):
     """The motion source of the parameters: a Ship, or a DeckReplay of ``replay_csv`` (whose
     c.g. is found from the recorded spot with the configured lever arm).  Raises ValueError
     naming the parameter."""
+    from ..world import deck_replay
     from ..world import ship as ship_mod
 
     if g["replay_csv"]:
         try:
-            return ship_mod.DeckReplay.from_csv(g["replay_csv"])
+            return deck_replay.DeckReplay.from_csv(g["replay_csv"])
         except OSError as exc:
             raise ValueError(
                 f"parameter 'replay_csv': cannot read '{g['replay_csv']}': {exc.strerror}"

@@ -17,13 +17,12 @@ vol. III, 1989, ch. 8; Fossen 2011 eq. 8.70).  The motions (surge, sway, heave, 
 yaw) are linear RAOs: Froude-Krylov excitation of a box-shaped waterplane (the wave averaged
 over length and beam, attenuated over the draught), times a second-order response at the
 encounter frequency for the three restored modes (heave, roll, pitch), see ``rao``.  The
-rigid-body kinematics then give the landing spot's position, velocity, acceleration,
-attitude, angular rate and the deck plane (point, normal into the deck, their rates) as the
-12 slots of ``slots.GROUND`` — what the environment row takes.
+rigid-body kinematics (deck_state.py) then give the landing spot's position, velocity,
+acceleration, attitude, angular rate and the deck plane (point, normal into the deck, their
+rates) as the 12 slots of ``slots.GROUND`` — what the environment row takes.
 
-Replay: ``DeckReplay`` reads a recorded deck-motion CSV (t, n, e, d, roll, pitch, yaw),
-interpolates it by cubic splines and differentiates the interpolant for the velocities; it has
-the same ``spot``/``ground_plane`` interface as ``Ship``.
+Replay: a recorded deck motion has the same ``spot``/``ground_plane`` interface
+(deck_replay.DeckReplay).
 
 Conventions: NED inertial (d = 0 at the mean sea surface), ship body FRD about its c.g.,
 3-2-1 Euler angles, SI units and radians; wave directions are the direction the waves come
@@ -32,7 +31,6 @@ FROM (like wind), an azimuth from north, clockwise.
 
 from __future__ import annotations
 
-import csv
 import math
 import os
 from dataclasses import dataclass
@@ -56,8 +54,7 @@ from ..model.schema import (
     with_values,
     within,
 )
-from ..model.frames import euler_to_dcm_batch
-from ..model.slots import GROUND
+from .deck_state import DeckState, kinematics, kinematics_scalar
 
 KNOT = 1852.0 / 3600.0  # m/s per knot (the international nautical mile, 1852 m, per hour)
 
@@ -245,166 +242,6 @@ def spreading_cdf_inverse(u, n):
     cdf = np.concatenate([[0.0], np.cumsum(0.5 * (pdf[1:] + pdf[:-1]) * np.diff(mu))])
     cdf /= cdf[-1]
     return np.interp(u, cdf, mu)
-
-
-# ----------------------------------------------------------------------------------------
-# vectorised rigid-body helpers
-
-
-def _quat(phi, theta, psi):
-    """(..., 4) body -> NED quaternions (w, x, y, z) of 3-2-1 Euler angles
-    (frames.quat_from_euler)."""
-    cr, sr = np.cos(0.5 * phi), np.sin(0.5 * phi)
-    cp, sp = np.cos(0.5 * theta), np.sin(0.5 * theta)
-    cy, sy = np.cos(0.5 * psi), np.sin(0.5 * psi)
-    return np.stack(
-        [
-            cr * cp * cy + sr * sp * sy,
-            sr * cp * cy - cr * sp * sy,
-            cr * sp * cy + sr * cp * sy,
-            cr * cp * sy - sr * sp * cy,
-        ],
-        axis=-1,
-    )
-
-
-def _body_rates(e, ed, edd):
-    """Body rates (p, q, r) and their derivatives from Euler angles, rates and accelerations
-    (Etkin, Dynamics of Atmospheric Flight, eq. 4.4,4: p = phi' - psi' sin theta, ...)."""
-    phi, th = e[..., 0], e[..., 1]
-    fd, td, sd = ed[..., 0], ed[..., 1], ed[..., 2]
-    fdd, tdd, sdd = edd[..., 0], edd[..., 1], edd[..., 2]
-    cf, sf, ct, st = np.cos(phi), np.sin(phi), np.cos(th), np.sin(th)
-    p = fd - sd * st
-    q = td * cf + sd * sf * ct
-    r = -td * sf + sd * cf * ct
-    pd = fdd - sdd * st - sd * td * ct
-    qd = tdd * cf - td * fd * sf + sdd * sf * ct + sd * fd * cf * ct - sd * td * sf * st
-    rd = -tdd * sf - td * fd * cf + sdd * cf * ct - sd * fd * sf * ct - sd * td * cf * st
-    return np.stack([p, q, r], -1), np.stack([pd, qd, rd], -1)
-
-
-def _cross(a, b):
-    return np.cross(a, b)
-
-
-def _rot(R, v):
-    """R @ v over leading dimensions."""
-    return np.einsum("...ij,...j->...i", R, v)
-
-
-@dataclass
-class DeckState:
-    """Motion of a ship-fixed point (the landing spot or the c.g.) at the times t.
-
-    Arrays have a leading time dimension (none for scalar t).  position/velocity/acceleration
-    in NED (m, m/s, m/s^2); euler (phi, theta, psi) and quat (w, x, y, z) of the deck frame
-    (ship FRD) -> NED; omega_body (p, q, r) body rates, omega_ned the same in NED; normal: the
-    deck normal pointing into the deck (the deck frame's z axis), normal_rate its derivative.
-    """
-
-    t: np.ndarray
-    position: np.ndarray
-    velocity: np.ndarray
-    acceleration: np.ndarray
-    euler: np.ndarray
-    euler_rate: np.ndarray
-    quat: np.ndarray
-    omega_body: np.ndarray
-    omega_ned: np.ndarray
-    normal: np.ndarray
-    normal_rate: np.ndarray
-
-    def ground_plane(self) -> np.ndarray:
-        """The 12 slots of slots.GROUND ((N, 12) for N times): the deck plane through this
-        point."""
-        out = np.empty(np.shape(self.t) + (GROUND.N,))
-        out[..., GROUND.slice("point")] = self.position
-        out[..., GROUND.slice("normal")] = self.normal
-        out[..., GROUND.slice("velocity")] = self.velocity
-        out[..., GROUND.slice("normal_rate")] = self.normal_rate
-        return out
-
-
-def _kinematics(t, base_pos, base_vel, base_acc, e, ed, edd, lever):
-    """DeckState of the point ``lever`` (body FRD) of a body whose reference point moves as
-    base_* (NED) with Euler angles e and their derivatives (rigid-body kinematics:
-    v = v0 + R (w x r), a = a0 + R (w' x r + w x (w x r)))."""
-    R = euler_to_dcm_batch(e[..., 0], e[..., 1], e[..., 2])
-    w, wd = _body_rates(e, ed, edd)
-    r = np.broadcast_to(np.asarray(lever, dtype=float), w.shape)
-    wxr = _cross(w, r)
-    pos = base_pos + _rot(R, r)
-    vel = base_vel + _rot(R, wxr)
-    acc = base_acc + _rot(R, _cross(wd, r) + _cross(w, wxr))
-    ez = np.zeros_like(w)
-    ez[..., 2] = 1.0
-    normal = R[..., :, 2]
-    normal_rate = _rot(R, _cross(w, ez))  # d/dt (R e_z) = R (w x e_z)
-    return DeckState(
-        t=t,
-        position=pos,
-        velocity=vel,
-        acceleration=acc,
-        euler=e,
-        euler_rate=ed,
-        quat=_quat(e[..., 0], e[..., 1], e[..., 2]),
-        omega_body=w,
-        omega_ned=_rot(R, w),
-        normal=normal,
-        normal_rate=normal_rate,
-    )
-
-
-def _kinematics_scalar(t, bp, bv, ba, e, ed, edd, r):
-    """_kinematics for one time with plain floats (the per-step path: ~10x cheaper than the
-    broadcast numpy version for a single t; same equations)."""
-    phi, th, psi = e
-    fd, td, sd = ed
-    fdd, tdd, sdd = edd
-    cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(th), math.sin(th)
-    cp, sp = math.cos(psi), math.sin(psi)
-    R = (
-        (ct * cp, sf * st * cp - cf * sp, cf * st * cp + sf * sp),
-        (ct * sp, sf * st * sp + cf * cp, cf * st * sp - sf * cp),
-        (-st, sf * ct, cf * ct),
-    )
-    p = fd - sd * st
-    q = td * cf + sd * sf * ct
-    rr = -td * sf + sd * cf * ct
-    pd = fdd - sdd * st - sd * td * ct
-    qd = tdd * cf - td * fd * sf + sdd * sf * ct + sd * fd * cf * ct - sd * td * sf * st
-    rd = -tdd * sf - td * fd * cf + sdd * cf * ct - sd * fd * sf * ct - sd * td * cf * st
-    x, y, z = r
-
-    def cross(a1, a2, a3, b1, b2, b3):
-        return a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1
-
-    def rot(v):
-        return tuple(R[i][0] * v[0] + R[i][1] * v[1] + R[i][2] * v[2] for i in range(3))
-
-    wxr = cross(p, q, rr, x, y, z)
-    wxwxr = cross(p, q, rr, *wxr)
-    wdxr = cross(pd, qd, rd, x, y, z)
-    Rr, Rw, Ra = (
-        rot((x, y, z)),
-        rot(wxr),
-        rot((wdxr[0] + wxwxr[0], wdxr[1] + wxwxr[1], wdxr[2] + wxwxr[2])),
-    )
-    ea = np.array(e, dtype=float)
-    return DeckState(
-        t=np.asarray(t, dtype=float),
-        position=np.array([bp[i] + Rr[i] for i in range(3)]),
-        velocity=np.array([bv[i] + Rw[i] for i in range(3)]),
-        acceleration=np.array([ba[i] + Ra[i] for i in range(3)]),
-        euler=ea,
-        euler_rate=np.array(ed, dtype=float),
-        quat=_quat(ea[0], ea[1], ea[2]),
-        omega_body=np.array([p, q, rr]),
-        omega_ned=np.array(rot((p, q, rr))),
-        normal=np.array([R[0][2], R[1][2], R[2][2]]),
-        normal_rate=np.array(rot((q, -p, 0.0))),
-    )  # R (w x e_z)
 
 
 # ----------------------------------------------------------------------------------------
@@ -675,7 +512,7 @@ class Ship:
         base_acc = etadd[..., :3] @ self._Rpsi.T
         e = eta[..., 3:].copy()
         e[..., 2] += self.heading
-        return _kinematics(
+        return kinematics(
             t, base_pos, base_vel, base_acc, e, etad[..., 3:], etadd[..., 3:], lever
         )
 
@@ -692,7 +529,7 @@ class Ship:
         ba = (c * etadd[0] - s_ * etadd[1], s_ * etadd[0] + c * etadd[1], etadd[2])
         e = (float(eta[3]), float(eta[4]), float(eta[5]) + self.heading)
         r = tuple(float(x) for x in np.asarray(lever, dtype=float))
-        return _kinematics_scalar(
+        return kinematics_scalar(
             t, bp, bv, ba, e, tuple(etad[3:].tolist()), tuple(etadd[3:].tolist()), r
         )
 
@@ -742,125 +579,3 @@ class Ship:
             "velocity_rms": math.sqrt(m2),
         }
         return out
-
-
-# ----------------------------------------------------------------------------------------
-# recorded deck motion
-
-CSV_COLUMNS = ("t", "n", "e", "d", "roll", "pitch", "yaw")
-
-
-def write_deck_csv(path, state: DeckState):
-    """Write a deck-motion record: columns t [s], n, e, d [m, NED], roll, pitch, yaw [rad,
-    3-2-1 Euler angles of the deck frame (FRD) -> NED].  '#' lines are comments."""
-    t = np.atleast_1d(state.t)
-    p = np.atleast_2d(state.position)
-    e = np.atleast_2d(state.euler)
-    with open(path, "w", newline="", encoding="utf-8") as f:
-        f.write(
-            "# shroudfan_sim deck motion: t [s], n e d [m, NED], "
-            "roll pitch yaw [rad, 3-2-1, deck FRD -> NED]\n"
-        )
-        w = csv.writer(f)
-        w.writerow(CSV_COLUMNS)
-        for i in range(len(t)):
-            w.writerow(
-                [repr(float(t[i]))]
-                + [repr(float(x)) for x in p[i]]
-                + [repr(float(x)) for x in e[i]]
-            )
-
-
-class DeckReplay:
-    """Replay of a recorded deck motion (t, position NED, Euler angles) by C2 cubic
-    splines (not-a-knot) of the position and of the unwrapped angles; velocities,
-    accelerations and angular rates are the derivatives of the interpolant, so they are
-    consistent with the positions.  Outside the record the motion is held at its end
-    (zero rates) when ``hold`` is true, else a ValueError names the range."""
-
-    def __init__(self, t, position, euler, hold=True, source="arrays"):
-        from scipy.interpolate import CubicSpline
-
-        t = np.asarray(t, dtype=float)
-        position = np.asarray(position, dtype=float)
-        euler = np.asarray(euler, dtype=float)
-        if t.ndim != 1 or len(t) < 4:
-            raise ValueError(f"{source}: need at least 4 samples, got {t.size}")
-        if position.shape != (len(t), 3) or euler.shape != (len(t), 3):
-            raise ValueError(f"{source}: position and attitude must be (N, 3) with N = {len(t)}")
-        if not (
-            np.all(np.isfinite(t)) and np.all(np.isfinite(position)) and np.all(np.isfinite(euler))
-        ):
-            bad = int(
-                np.argmax(
-                    ~(
-                        np.isfinite(t)
-                        & np.all(np.isfinite(position), 1)
-                        & np.all(np.isfinite(euler), 1)
-                    )
-                )
-            )
-            raise ValueError(f"{source}: non-finite value in row {bad + 1}")
-        if np.any(np.diff(t) <= 0):
-            bad = int(np.argmax(np.diff(t) <= 0))
-            raise ValueError(f"{source}: time must increase strictly (row {bad + 2})")
-        ang = euler.copy()
-        ang[:, 0] = np.unwrap(ang[:, 0])
-        ang[:, 2] = np.unwrap(ang[:, 2])
-        self.t0, self.t1 = float(t[0]), float(t[-1])
-        self.hold = hold
-        self._p = CubicSpline(t, position, axis=0)
-        self._e = CubicSpline(t, ang, axis=0)
-        self.source = source
-
-    @classmethod
-    def from_csv(cls, path, hold=True):
-        """Read a deck-motion CSV (header t,n,e,d,roll,pitch,yaw; '#' comment lines)."""
-        rows, header = [], None
-        with open(path, encoding="utf-8") as f:
-            for lineno, line in enumerate(f, 1):
-                s = line.strip()
-                if not s or s.startswith("#"):
-                    continue
-                cells = [c.strip() for c in s.split(",")]
-                if header is None:
-                    header = cells
-                    missing = [c for c in CSV_COLUMNS if c not in header]
-                    if missing:
-                        raise ValueError(f"{path}: missing column(s) {', '.join(missing)}")
-                    idx = [header.index(c) for c in CSV_COLUMNS]
-                    continue
-                try:
-                    rows.append([float(cells[i]) for i in idx])
-                except (ValueError, IndexError):
-                    raise ValueError(
-                        f"{path}: line {lineno}: expected numbers in columns "
-                        f"{', '.join(CSV_COLUMNS)}"
-                    ) from None
-        if header is None:
-            raise ValueError(f"{path}: empty file")
-        a = np.array(rows, dtype=float).reshape(-1, 7)
-        return cls(a[:, 0], a[:, 1:4], a[:, 4:7], hold=hold, source=str(path))
-
-    def _clip(self, t):
-        t = np.asarray(t, dtype=float)
-        if self.hold:
-            inside = (t >= self.t0) & (t <= self.t1)
-            return np.clip(t, self.t0, self.t1), inside
-        if np.any((t < self.t0 - 1e-9) | (t > self.t1 + 1e-9)):
-            raise ValueError(f"{self.source}: t outside the record [{self.t0}, {self.t1}] s")
-        return t, np.ones(t.shape, dtype=bool)
-
-    def state(self, t, lever=(0.0, 0.0, 0.0)) -> DeckState:
-        tc, inside = self._clip(t)
-        m = inside[..., None].astype(float)
-        pos, vel, acc = self._p(tc), self._p(tc, 1) * m, self._p(tc, 2) * m
-        e, ed, edd = self._e(tc), self._e(tc, 1) * m, self._e(tc, 2) * m
-        return _kinematics(np.asarray(t, dtype=float), pos, vel, acc, e, ed, edd, lever)
-
-    def spot(self, t) -> DeckState:
-        """The recorded point's motion (the record is the landing spot's)."""
-        return self.state(t)
-
-    def ground_plane(self, t) -> np.ndarray:
-        return self.spot(t).ground_plane()

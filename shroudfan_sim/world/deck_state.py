@@ -1,0 +1,174 @@
+"""Motion of a ship-fixed point: the rigid-body kinematics that turn a reference point's
+motion and 3-2-1 Euler angles (with their derivatives) into the position, velocity,
+acceleration, attitude, body rates and deck plane of a point at a lever arm (``DeckState``),
+for the RAO ship (ship.Ship) and the recorded deck motion (deck_replay.DeckReplay).
+
+Conventions: NED inertial, body FRD, 3-2-1 Euler angles, SI units and radians.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model.frames import euler_to_dcm_batch
+from ..model.slots import GROUND
+
+
+def _quat(phi, theta, psi):
+    """(..., 4) body -> NED quaternions (w, x, y, z) of 3-2-1 Euler angles
+    (frames.quat_from_euler)."""
+    cr, sr = np.cos(0.5 * phi), np.sin(0.5 * phi)
+    cp, sp = np.cos(0.5 * theta), np.sin(0.5 * theta)
+    cy, sy = np.cos(0.5 * psi), np.sin(0.5 * psi)
+    return np.stack(
+        [
+            cr * cp * cy + sr * sp * sy,
+            sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy,
+        ],
+        axis=-1,
+    )
+
+
+def _body_rates(e, ed, edd):
+    """Body rates (p, q, r) and their derivatives from Euler angles, rates and accelerations
+    (Etkin, Dynamics of Atmospheric Flight, eq. 4.4,4: p = phi' - psi' sin theta, ...)."""
+    phi, th = e[..., 0], e[..., 1]
+    cf, sf, ct, st = np.cos(phi), np.sin(phi), np.cos(th), np.sin(th)
+    last_first = (np.moveaxis(ed, -1, 0), np.moveaxis(edd, -1, 0))  # unpack as (phi, th, psi)
+    p, q, r, pd, qd, rd = _rates(*last_first, cf, sf, ct, st)
+    return np.stack([p, q, r], -1), np.stack([pd, qd, rd], -1)
+
+
+def _rates(ed, edd, cf, sf, ct, st):
+    """(p, q, r, p', q', r') from the Euler rates ed, accelerations edd and cos/sin of roll
+    and pitch (floats or arrays alike)."""
+    fd, td, sd = ed
+    fdd, tdd, sdd = edd
+    p = fd - sd * st
+    q = td * cf + sd * sf * ct
+    r = -td * sf + sd * cf * ct
+    pd = fdd - sdd * st - sd * td * ct
+    qd = tdd * cf - td * fd * sf + sdd * sf * ct + sd * fd * cf * ct - sd * td * sf * st
+    rd = -tdd * sf - td * fd * cf + sdd * cf * ct - sd * fd * sf * ct - sd * td * cf * st
+    return p, q, r, pd, qd, rd
+
+
+def _cross(a, b):
+    return np.cross(a, b)
+
+
+def _rot(R, v):
+    """R @ v over leading dimensions."""
+    return np.einsum("...ij,...j->...i", R, v)
+
+
+@dataclass
+class DeckState:
+    """Motion of a ship-fixed point (the landing spot or the c.g.) at the times t.
+
+    Arrays have a leading time dimension (none for scalar t).  position/velocity/acceleration
+    in NED (m, m/s, m/s^2); euler (phi, theta, psi) and quat (w, x, y, z) of the deck frame
+    (ship FRD) -> NED; omega_body (p, q, r) body rates, omega_ned the same in NED; normal: the
+    deck normal pointing into the deck (the deck frame's z axis), normal_rate its derivative.
+    """
+
+    t: np.ndarray
+    position: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    euler: np.ndarray
+    euler_rate: np.ndarray
+    quat: np.ndarray
+    omega_body: np.ndarray
+    omega_ned: np.ndarray
+    normal: np.ndarray
+    normal_rate: np.ndarray
+
+    def ground_plane(self) -> np.ndarray:
+        """The 12 slots of slots.GROUND ((N, 12) for N times): the deck plane through this
+        point."""
+        out = np.empty(np.shape(self.t) + (GROUND.N,))
+        out[..., GROUND.slice("point")] = self.position
+        out[..., GROUND.slice("normal")] = self.normal
+        out[..., GROUND.slice("velocity")] = self.velocity
+        out[..., GROUND.slice("normal_rate")] = self.normal_rate
+        return out
+
+
+def kinematics(t, base_pos, base_vel, base_acc, e, ed, edd, lever):
+    """DeckState of the point ``lever`` (body FRD) of a body whose reference point moves as
+    base_* (NED) with Euler angles e and their derivatives (rigid-body kinematics:
+    v = v0 + R (w x r), a = a0 + R (w' x r + w x (w x r)))."""
+    R = euler_to_dcm_batch(e[..., 0], e[..., 1], e[..., 2])
+    w, wd = _body_rates(e, ed, edd)
+    r = np.broadcast_to(np.asarray(lever, dtype=float), w.shape)
+    wxr = _cross(w, r)
+    pos = base_pos + _rot(R, r)
+    vel = base_vel + _rot(R, wxr)
+    acc = base_acc + _rot(R, _cross(wd, r) + _cross(w, wxr))
+    ez = np.zeros_like(w)
+    ez[..., 2] = 1.0
+    normal = R[..., :, 2]
+    normal_rate = _rot(R, _cross(w, ez))  # d/dt (R e_z) = R (w x e_z)
+    return DeckState(
+        t=t,
+        position=pos,
+        velocity=vel,
+        acceleration=acc,
+        euler=e,
+        euler_rate=ed,
+        quat=_quat(e[..., 0], e[..., 1], e[..., 2]),
+        omega_body=w,
+        omega_ned=_rot(R, w),
+        normal=normal,
+        normal_rate=normal_rate,
+    )
+
+
+def kinematics_scalar(t, bp, bv, ba, e, ed, edd, r):
+    """kinematics for one time with plain floats (the per-step path: ~10x cheaper than the
+    broadcast numpy version for a single t; same equations)."""
+    phi, th, psi = e
+    cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(th), math.sin(th)
+    cp, sp = math.cos(psi), math.sin(psi)
+    R = (
+        (ct * cp, sf * st * cp - cf * sp, cf * st * cp + sf * sp),
+        (ct * sp, sf * st * sp + cf * cp, cf * st * sp - sf * cp),
+        (-st, sf * ct, cf * ct),
+    )
+    p, q, rr, pd, qd, rd = _rates(ed, edd, cf, sf, ct, st)
+    x, y, z = r
+
+    def cross(a1, a2, a3, b1, b2, b3):
+        return a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1
+
+    def rot(v):
+        return tuple(R[i][0] * v[0] + R[i][1] * v[1] + R[i][2] * v[2] for i in range(3))
+
+    wxr = cross(p, q, rr, x, y, z)
+    wxwxr = cross(p, q, rr, *wxr)
+    wdxr = cross(pd, qd, rd, x, y, z)
+    Rr, Rw, Ra = (
+        rot((x, y, z)),
+        rot(wxr),
+        rot((wdxr[0] + wxwxr[0], wdxr[1] + wxwxr[1], wdxr[2] + wxwxr[2])),
+    )
+    ea = np.array(e, dtype=float)
+    return DeckState(
+        t=np.asarray(t, dtype=float),
+        position=np.array([bp[i] + Rr[i] for i in range(3)]),
+        velocity=np.array([bv[i] + Rw[i] for i in range(3)]),
+        acceleration=np.array([ba[i] + Ra[i] for i in range(3)]),
+        euler=ea,
+        euler_rate=np.array(ed, dtype=float),
+        quat=_quat(ea[0], ea[1], ea[2]),
+        omega_body=np.array([p, q, rr]),
+        omega_ned=np.array(rot((p, q, rr))),
+        normal=np.array([R[0][2], R[1][2], R[2][2]]),
+        normal_rate=np.array(rot((q, -p, 0.0))),
+    )  # R (w x e_z)
