@@ -1,4 +1,4 @@
-# shroudfan_sim sensors an autopilot reads (model/sensors.py; sim_node publishes them as imu,
+# shroudfan_sim sensors an autopilot reads (world/sensors.py; sim_node publishes them as imu,
 # range, fix and deck_relative).
 #
 # Every leaf is {value, unit, source}, as in config/vehicle.yaml; sensors.load_config()

@@ -1,4 +1,4 @@
-# shroudfan_sim default ship, seaway, wind and air-wake (model/ship.py, model/wind.py).
+# shroudfan_sim default ship, seaway, wind and air-wake (world/ship.py, world/wind.py).
 #
 # Every leaf is {value, unit, source}, as in config/vehicle.yaml; ship.load_config()
 # validates it (missing key, wrong unit, wrong shape or non-physical value -> ParameterError

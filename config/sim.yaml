@@ -35,7 +35,7 @@
       direction_from: 1.5707963 # rad, ENU yaw the wind blows from (pi/2: from the north)
       turbulence: none          # none, dryden or von_karman (MIL-F-8785C)
       seed: 0.0                 # turbulence seed (a whole number)
-    sensors:                    # the sensor topics (model/sensors.py, config/sensors.yaml)
+    sensors:                    # the sensor topics (world/sensors.py, config/sensors.yaml)
       enabled: true             # false: no imu, range, fix, deck_relative at all
       imu: true                 # sensor_msgs/Imu, base_link (FLU), 200 Hz
       range: true               # sensor_msgs/Range, the downward laser altimeter, 50 Hz

@@ -1,5 +1,5 @@
 """Wind in sim_node (issue 10, item 2's ROS part): the wind parameters build the model's
-wind (model/wind.py) at the vehicle, `wind/applied` publishes it, a `wind` TwistStamped
+wind (world/wind.py) at the vehicle, `wind/applied` publishes it, a `wind` TwistStamped
 overrides it for a second of sim time, bad ones are refused and counted.  Real processes."""
 
 import math

@@ -1,4 +1,4 @@
-"""The sensors an autopilot reads (model/sensors.py, issue 10 item 3), model only: the IMU's
+"""The sensors an autopilot reads (world/sensors.py), model only: the IMU's
 specific force and its noise against the ADIS16470 figures (Allan deviation), the laser
 range against geometry, WGS-84 against a published pair, the GNSS Gauss-Markov error, the
 deck-relative pose against the exact one, rates, latencies, seeds and switches."""

@@ -1,5 +1,5 @@
 """Model-only runs with environment sources: SimCore takes the deck from a ship model and
-the wind from a wind model (model/ship.py, model/wind.py), sampled every env_period."""
+the wind from a wind model (world/ship.py, world/wind.py), sampled every env_period."""
 
 import math
 

@@ -1,13 +1,13 @@
 """Deck landing on the model alone (no ROS): the scenario, its autopilot and its report.
 
-A frigate (model/ship.py) steams at 10 kn through a seaway of a given sea state; the wind over
+A frigate (world/ship.py) steams at 10 kn through a seaway of a given sea state; the wind over
 the deck (speed, direction off the bow) carries turbulence (MIL-F-8785C) and the hangar's
-air-wake (model/wind.py).  The vehicle starts astern of the ship, moving with it, and the
+air-wake (world/wind.py).  The vehicle starts astern of the ship, moving with it, and the
 reference autopilot flies the procedure of config/landing.yaml: approach to a station above
 the landing spot, descent to a low hover that tracks the deck, a wait for a quiescent deck,
 a firm touchdown, flat pitch on the deck.  The autopilot reads its own state (an ideal
 navigation solution), the ship's deck motion (what ship_node publishes) and its position
-relative to the deck from the deck_relative sensor (model/sensors.py, with noise and latency).
+relative to the deck from the deck_relative sensor (world/sensors.py, with noise and latency).
 
 The landing report is computed from the true motion: touchdown time, sink rate and speed along
 the deck relative to the deck at first contact, position error from the spot, tilt and yaw

@@ -181,10 +181,11 @@ class SimCore:
     lockstep_credit_cap: int = 2  # credit never accumulates beyond this (periods)
     max_joint_names: int = MAX_JOINT_NAMES
     # environment sources of a model-only run (no deck_pose input then): the deck from a ship
-    # model (model.ship.Ship or DeckReplay: ``ground_plane(t)``, the slots.GROUND plane with
-    # its rates) and the wind at the vehicle (model.wind.Wind: ``velocity(t, position_ned,
-    # velocity_ned)``, with its mean ``mean.velocity(height)`` for the initial trim), sampled
-    # every ``env_period`` s (between samples the deck moves on with its rates)
+    # model (world.ship.Ship or world.deck_replay.DeckReplay: ``ground_plane(t)``, the
+    # slots.GROUND plane with its rates) and the wind at the vehicle (world.wind.Wind:
+    # ``velocity(t, position_ned, velocity_ned)``, with its mean ``mean.velocity(height)`` for
+    # the initial trim), sampled every ``env_period`` s (between samples the deck moves on
+    # with its rates)
     ship: object = None
     wind: object = None
     env_period: float = 0.01
@@ -196,7 +197,7 @@ class SimCore:
     # initial flat deck (initial.deck_height, before the first pose) has no edges.
     deck_extent: tuple = None
     beyond_height: float = 0.0
-    # the sensors (model.sensors.SensorSuite for one vehicle, or None): sampled between steps
+    # the sensors (world.sensors.SensorSuite for one vehicle, or None): sampled between steps
     # at their sample times (the integration is cut there), drained with ``pop_sensors``
     sensors: object = None
 
@@ -654,7 +655,7 @@ class SimCore:
         self._sensor_next = s.next_time
 
     def pop_sensors(self):
-        """{sensor name: [measurements delivered by now]} (model.sensors; {} without)."""
+        """{sensor name: [measurements delivered by now]} (world.sensors; {} without)."""
         return {} if self.sensors is None else self.sensors.pop(self.t)
 
     def _divergence(self, health):
