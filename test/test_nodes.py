@@ -275,6 +275,7 @@ def test_bad_inputs_are_counted_and_the_node_keeps_running(sim):
 def test_lockstep_advances_one_period_per_command(sim):
     lis, _ = sim
     pub = lis.publisher(JointState, "controls")
+    assert lis.spin_until(lambda: pub.get_subscription_count() > 0, 20)  # sim_node hears it
     lis.spin(0.5)
     t0 = stamp(lis.msgs["odom"][-1])
     lis.spin(0.5)
