@@ -1,4 +1,4 @@
-"""The command line under hostile or clumsy input (issue 13, item 10): bounded sweeps, every
+"""The command line under hostile or clumsy input: bounded sweeps, every
 output checked before the computation and written atomically, bad files refused in one line
 with exit code 2, never a traceback.  In-process (cli.main) so that they are fast; the
 computations that must not start are replaced by a function that fails the test."""

@@ -47,9 +47,11 @@ def layout_paths(block):
     directory.  Rules: a line at column 0 names entries of the repository (its first word,
     when a directory, is where its files are); an indented line whose first word is a
     directory opens a package of shroudfan_sim/ and the deeper-indented lines that follow
-    list that package's files and subpackages; words that are not paths are descriptions."""
+    list that package's files and subpackages (a line indented by 4 whose first word is a
+    directory opens a subpackage of the package above); words that are not paths are
+    descriptions."""
     out = []
-    context = ""
+    context = package = ""
     in_pkg = False
     first = True
     for raw in block.splitlines():
@@ -77,7 +79,11 @@ def layout_paths(block):
         if not in_pkg:
             continue
         if indent <= 2 and _DIR.match(toks[0]):
-            context = f"{PKG}/{toks[0]}"
+            context = package = f"{PKG}/{toks[0]}"
+            out.append((context, True))
+            toks = toks[1:]
+        elif indent <= 4 and _DIR.match(toks[0]):  # a subpackage of the package above
+            context = package + toks[0]
             out.append((context, True))
             toks = toks[1:]
         for t in toks:
@@ -198,3 +204,26 @@ def test_the_checks_can_fail():
     ]
     with pytest.raises(AssertionError):
         layout_block("# no layout here\n")
+
+
+def package_modules():
+    """Every module and subpackage of shroudfan_sim/ (repository-relative paths)."""
+    base = os.path.join(ROOT, PKG)
+    out = []
+    for d, dirs, files in os.walk(base):
+        dirs[:] = [x for x in dirs if x != "__pycache__"]
+        rel = os.path.relpath(d, ROOT).replace(os.sep, "/")
+        if rel != PKG:
+            out.append(rel + "/")
+        out += [f"{rel}/{f}" for f in files if f.endswith(".py") and f != "__init__.py"]
+    return sorted(out)
+
+
+def test_layout_names_every_module():
+    """The Layout is the tree: a module or package it does not name is a stale Layout."""
+    named = {p.rstrip("/") for p, _ in layout_paths(layout_block(_readme()))}
+    tree = package_modules()
+    assert len(tree) > 40
+    top = f"{PKG}/__main__.py"
+    bad = [p for p in tree if p.rstrip("/") not in named and p != top]
+    assert not bad, f"the README's Layout leaves out: {bad}"

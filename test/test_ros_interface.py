@@ -1,4 +1,4 @@
-"""The ROS interface as a ROS user meets it (issue 12) and the recording/trim items of issue 13:
+"""The ROS interface as a ROS user meets it, its recordings and its trims:
 bags, parameters through the parameter services, sim.yaml, namespaces, start-up errors,
 divergence, kills.  Real processes, real messages."""
 
@@ -124,7 +124,7 @@ def test_record_command_every_message_decodes(tmp_path):
     assert "ros_distro: jazzy" in meta
 
 
-# --- issue 13 item 5: a killed recording keeps all but the last moments -----------------------
+# --- a killed recording keeps all but the last moments -----------------------
 @pytest.mark.parametrize("storage", ["sqlite3", "mcap"])
 def test_sigkilled_recordings_are_readable(tmp_path, storage):
     dom = domain_id(320 + len(storage))
@@ -328,7 +328,7 @@ def test_sim_node_parameters_through_the_services():
         ):
             assert set_param(lis, "/sim_node", name, value).successful, name
         assert get_params(lis, "/sim_node", ["failsafe"])["failsafe"] == "hold_last"
-        # ~/reset keeps the pause state (issue 11, minor)
+        # ~/reset keeps the pause state
         assert lis.call(SetBool, "/sim_node/pause", SetBool.Request(data=True)).success
         r = lis.call(Trigger, "/sim_node/reset", Trigger.Request())
         assert r.success and "paused" in r.message
@@ -549,7 +549,7 @@ def test_integer_parameters_file_starts(tmp_path):
     assert "Traceback" not in out
 
 
-# --- issue 13 item 8: interruptible pacing ----------------------------------------------------
+# --- interruptible pacing ----------------------------------------------------
 def test_sigterm_is_served_at_once_with_slow_pacing():
     dom = domain_id(395)
     proc = start_node(
@@ -576,7 +576,7 @@ def test_sigterm_is_served_at_once_with_slow_pacing():
         stop(proc)
 
 
-# --- issue 13 item 5: the launcher takes its children with it ---------------------------------
+# --- the launcher takes its children with it ---------------------------------
 def _children(pid):
     out = subprocess.run(
         ["ps", "-o", "pid=", "--ppid", str(pid)], capture_output=True, text=True

@@ -1,4 +1,4 @@
-"""The deck landing over ROS (issue 10, item 4's ROS part): ship_node's wind at the vehicle
+"""The deck landing over ROS: ship_node's wind at the vehicle
 against the wind model, and the scenario's nodes flying together (real processes, real
 messages, each test on its own ROS domain)."""
 

@@ -1,4 +1,4 @@
-"""The sensor topics of sim_node (issue 10, item 3's ROS part): real processes, real
+"""The sensor topics of sim_node: real processes, real
 messages, each test on its own ROS domain.  imu at its rate with the specific force up in
 FLU, range over the deck, fix about the configured origin, deck_relative against a deck_pose
 publisher, each sensor off by its parameter, and the sensor topics in a recorded bag."""

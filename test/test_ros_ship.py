@@ -1,4 +1,4 @@
-"""ship_node (issue 10, item 1's ROS part): real processes, real messages, each test on its
+"""ship_node: real processes, real messages, each test on its
 own ROS domain.  The node's messages are checked against world.ship at their stamps, and
 sim_node rides the deck that ship_node publishes."""
 

@@ -1,4 +1,4 @@
-"""Wind in sim_node (issue 10, item 2's ROS part): the wind parameters build the model's
+"""Wind in sim_node: the wind parameters build the model's
 wind (world/wind.py) at the vehicle, `wind/applied` publishes it, a `wind` TwistStamped
 overrides it for a second of sim time, bad ones are refused and counted.  Real processes."""
 

@@ -1,4 +1,4 @@
-"""Issue 13 on SimCore (the real engine, no ROS): a deck that cannot run away, bounded and
+"""SimCore's input robustness (the real engine, no ROS): a deck that cannot run away, bounded and
 validated inputs, deck re-acquisition, crash landings simulated to rest, bounded lockstep
 credit, and the friction creep."""
 

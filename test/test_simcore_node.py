@@ -1,4 +1,4 @@
-"""Issue 13 where sim_node is the subject: it passes the deck frame_id to SimCore, a huge
+"""sim_node's input robustness: it passes the deck frame_id to SimCore, a huge
 controls message does not stall odom (its text is bounded in SimCore), and the new counters reach
 /diagnostics."""
 

@@ -32,11 +32,6 @@ from .files import atomic_write_text
 ROS_DISTRO = "jazzy"
 
 
-def _msgtype(msg):
-    mod = type(msg).__module__.split(".")[0]  # e.g. nav_msgs
-    return f"{mod}/msg/{type(msg).__name__}"
-
-
 class _At(io.BytesIO):
     """An in-memory buffer that reports file offsets starting at ``base``."""
 
@@ -100,14 +95,9 @@ class BagRecorder:
         self._write_metadata()
 
     # -- writing ------------------------------------------------------------------------------
-    def write(self, topic, msg, stamp_ns):
-        """A message object (serialised by rclpy: fine for types without trailing empty
-        float64 sequences; sim_node passes its periodic messages as bytes)."""
-        from rclpy.serialization import serialize_message
-
-        self.write_raw(topic, _msgtype(msg), serialize_message(msg), stamp_ns)
-
     def write_raw(self, topic, msgtype, data, stamp_ns):
+        """One serialised (CDR) message of type ``msgtype`` ('pkg/msg/Name') at ``stamp_ns``;
+        the ROS side serialises (nodes.wire.record_message for a message object)."""
         if self.writer is None:
             return
         if not topic.startswith("/"):

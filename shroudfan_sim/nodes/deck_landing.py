@@ -39,8 +39,8 @@ DECK_AGREEMENT = 2.0
 class Scenario:
     case: landing.LandingCase
     cfg: dict
-    ship: object  # model.ship.Ship (heading north: ship heading 0 NED)
-    wind: object  # model.wind.Wind of the case (mean, turbulence, air-wake)
+    ship: object  # world.ship.Ship (heading north: ship heading 0 NED)
+    wind: object  # world.wind.Wind of the case (mean, turbulence, air-wake)
     start: landing.Start
 
 

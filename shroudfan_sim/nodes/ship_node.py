@@ -1,6 +1,6 @@
 """ship_node: a ship in a seaway (or a recorded deck motion) as a ROS 2 node.
 
-A thin adapter over ``model.ship.Ship`` (``model.ship.DeckReplay`` when ``replay_csv`` is
+A thin adapter over ``world.ship.Ship`` (``world.deck_replay.DeckReplay`` when ``replay_csv`` is
 set).  At ``rate_hz`` of sim time (it follows /clock: ``use_sim_time`` is true unless set
 false) it publishes, stamped with the sim time of the motion:
 
@@ -12,7 +12,7 @@ false) it publishes, stamped with the sim time of the motion:
   pub wind       geometry_msgs/TwistStamped  with wind.speed > 0 or wind.turbulence: the wind
                                             at the vehicle (linear, m/s in odom ENU): the mean
                                             wind, turbulence and the ship's air-wake moving with
-                                            it (model/wind.py), at the vehicle's position from
+                                            it (world/wind.py), at the vehicle's position from
                                             odom -- sim_node takes it as its wind override
   sub odom       nav_msgs/Odometry          the vehicle (only with the wind on)
 
@@ -36,10 +36,10 @@ import numpy as np
 
 from ..model import frames
 from ..model.slots import STATE
+from ..world.ship import SHIP_DEFAULTS
 from .common import seconds_to_stamp, spin_until_shutdown, start_node
 from .parameters import Spec, declare, spec_problem
 
-KNOT = 1852.0 / 3600.0
 MAX_CATCH_UP = 25  # missed periods published late, in order (more: the latest only)
 TURBULENCE = ("none", "dryden", "von_karman")
 
@@ -65,8 +65,8 @@ SPECS = {
     "position_y": Spec(float, "ship c.g. mean position at t = 0, m north (ENU)", -1e6, 1e6),
     "replay_csv": Spec(
         str,
-        "deck-motion CSV to replay (t, n, e, d, roll, pitch, yaw; model.ship.write_deck_csv) "
-        "instead of the ship model; empty: the model",
+        "deck-motion CSV to replay (t, n, e, d, roll, pitch, yaw; "
+        "world.deck_replay.write_deck_csv) instead of the ship model; empty: the model",
     ),
     "rate_hz": Spec(float, "publish rate of deck_pose and ship/odom in sim time, Hz", 1.0, 1000.0),
     "odom_frame": Spec(str, "frame id of the poses (ENU); sim_node's odom_frame"),
@@ -82,11 +82,8 @@ SPECS = {
     "ship_frame": Spec(str, "frame id of the ship's body (FLU): ship/odom's child frame"),
 }
 DEFAULTS = {
-    "sea_state": 4,
-    "speed": 10.0 * KNOT,
+    **SHIP_DEFAULTS,  # sea state, speed, waves off the bow, seed: the default ship's
     "heading": math.pi / 2,
-    "wave_from_relative": math.pi / 4,
-    "seed": 0,
     "position_x": 0.0,
     "position_y": 0.0,
     "replay_csv": "",
@@ -207,7 +204,7 @@ class ShipNode:
             node.create_timer(self.period, self._on_wall_timer)
 
     def _make_wind(self, g):
-        """The wind at the vehicle (model.wind.Wind with this ship), or None when off."""
+        """The wind at the vehicle (world.wind.Wind with this ship), or None when off."""
         from ..world import ship as ship_mod
         from ..world.wind import Wind
 

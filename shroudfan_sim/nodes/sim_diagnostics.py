@@ -4,7 +4,7 @@ divergence), the inputs (SimCore's refusal and clamp counters, the failsafe) and
 
 from __future__ import annotations
 
-from ..model import dynamics as dyn
+from ..model import dynamics
 
 
 def _status(name, level, message, values):
@@ -74,7 +74,7 @@ def _model(core):
     from ..model.vehicle import flag_names
 
     out = core.OUT[0]
-    idx = dyn.OUT.index
+    idx = dynamics.OUT.index
     flags = flag_names(int(out[idx["flags"]]))
     values = {
         "contact_points": int(out[idx["contact_points"]]),

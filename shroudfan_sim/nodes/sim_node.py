@@ -41,7 +41,7 @@ import time
 
 import numpy as np
 
-from ..model import dynamics as dyn
+from ..model import dynamics
 from ..model import frames
 from ..scenarios.scenario import sim_defaults
 from ..sim.pacing import Pacer, steps_per_period
@@ -57,6 +57,7 @@ from .parameters import declare
 from .sim_diagnostics import diagnostic_array
 from .sim_parameters import PARAMETERS, check_value
 from .sim_sensors import SensorTopics, sensor_suite
+from .wire import record_message
 
 # a controls message longer than this is refused before it is deserialised (four joints take
 # about 150 bytes; this allows 64 long names with all three arrays)
@@ -185,7 +186,7 @@ class SimNode:
             "wrench": "geometry_msgs/msg/WrenchStamped",
         }
         self._A = odom_matrix()
-        o = dyn.OUT
+        o = dynamics.OUT
         self._wrench_idx = np.array(
             [
                 np.r_[np.arange(*o.spans[s + "_force"]), np.arange(*o.spans[s + "_moment"])]
@@ -440,7 +441,7 @@ class SimNode:
         if self._matched.get(self.pub_wind, False):
             self.pub_wind.publish(m)
         if rec:
-            self.recorder.write(self.topic["wind/applied"], m, t_ns)
+            record_message(self.recorder, self.topic["wind/applied"], m, t_ns)
 
     def publish_sensors(self):
         """The sensor measurements delivered by now, each with its own sample-time stamp (the
@@ -462,7 +463,7 @@ class SimNode:
         self._overruns_seen = overruns
         self.pub_diag.publish(arr)
         if self.recorder is not None:
-            self.recorder.write("/diagnostics", arr, sec * 1000000000 + nsec)
+            record_message(self.recorder, "/diagnostics", arr, sec * 1000000000 + nsec)
 
     # -- the loop -------------------------------------------------------------------------------
     def run(self, should_stop):

@@ -115,7 +115,7 @@ PARAMETERS = {
     ),
     "sensors.origin_altitude": Spec(float, "ellipsoidal height of the odom origin, m", -1e4, 1e5),
 }
-SENSOR_TOPICS = ("imu", "range", "fix", "deck_relative")  # = model.sensors.SENSOR_NAMES
+SENSOR_TOPICS = ("imu", "range", "fix", "deck_relative")  # = world.sensors.SENSOR_NAMES
 
 
 def check_value(name, value, cfg):

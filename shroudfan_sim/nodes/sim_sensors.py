@@ -10,6 +10,7 @@ import numpy as np
 from ..model import frames
 from .common import seconds_to_stamp
 from .sim_parameters import SENSOR_TOPICS
+from .wire import record_message
 
 
 def sensor_suite(g):
@@ -120,4 +121,4 @@ class SensorTopics:
                 if live:
                     pub.publish(m)
                 if recorder is not None:
-                    recorder.write(topics[name], m, t_ns)
+                    record_message(recorder, topics[name], m, t_ns)

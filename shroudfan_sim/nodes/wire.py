@@ -21,6 +21,21 @@ import struct
 _ENCAPSULATION = b"\x00\x01\x00\x00"
 
 
+def message_type(msg):
+    """The rosbag2 type name of a message object ('nav_msgs/msg/Odometry')."""
+    mod = type(msg).__module__.split(".")[0]  # e.g. nav_msgs
+    return f"{mod}/msg/{type(msg).__name__}"
+
+
+def record_message(recorder, topic, msg, stamp_ns):
+    """Write a message object into a bag (io.recorder.BagRecorder), serialised by rclpy: fine
+    for types without trailing empty float64 sequences (the periodic messages go in as the
+    prebuilt bytes of this module)."""
+    from rclpy.serialization import serialize_message
+
+    recorder.write_raw(topic, message_type(msg), serialize_message(msg), stamp_ns)
+
+
 class _Cdr:
     def __init__(self):
         self.b = bytearray()
