@@ -152,9 +152,13 @@ class Engine:
     def check(self, X, OUT, X_good=None):
         """Health of the rows (dynamics.state_check's figures; one compiled call for one row,
         vectorised for more); with X_good the non-finite rows are restored from it."""
-        if len(X) == 1:
+        if len(X) == 1:  # (scalar arithmetic: numpy's per-call cost dominates one row)
             ok, sp, rt = dynamics.state_check(X[0], OUT[0])
-            finite, speed, rate = np.array([ok]), np.array([sp]), np.array([rt])
+            div = not ok or sp > self.speed_absurd or rt > self.rate_absurd
+            if X_good is not None and not ok:
+                X[0] = X_good[0]
+                OUT[0, _FS] = 0.0
+            return Health(np.array([ok]), np.array([sp]), np.array([rt]), np.array([div]))
         else:
             finite = np.isfinite(X).all(axis=1) & np.isfinite(OUT[:, _FS]).all(axis=1)
             u, v, w = X[:, _VEL].T
@@ -185,6 +189,9 @@ class Engine:
             )
         return ""
 
-    def beyond_envelope(self, health):
-        """Per vehicle: beyond the flight envelope (speed_max, rate_max): a diagnostic."""
+    def beyond_envelope(self, health, i=None):
+        """Per vehicle (or vehicle i alone, as a bool): beyond the flight envelope (speed_max,
+        rate_max): a diagnostic."""
+        if i is not None:
+            return bool(health.speed[i] > self.speed_max or health.rate[i] > self.rate_max)
         return (health.speed > self.speed_max) | (health.rate > self.rate_max)

@@ -661,7 +661,7 @@ class SimCore:
     def _divergence(self, health):
         """The engine's divergence text ('' if none); the envelope diagnostic meanwhile."""
         if health.finite[0]:
-            beyond = bool(self.engine.beyond_envelope(health)[0])
+            beyond = self.engine.beyond_envelope(health, 0)
             if beyond and not self.beyond_envelope:
                 self.counters.envelope_exceeded += 1
             self.beyond_envelope = beyond
