@@ -8,7 +8,6 @@ import time
 import numpy as np
 import pytest
 
-from shroudfan_sim.sim import simcore as sc
 from shroudfan_sim.sim import deck
 from shroudfan_sim.model import ground as gnd
 from shroudfan_sim.model import params as prm
@@ -16,6 +15,13 @@ from shroudfan_sim.model.frames import quat_to_dcm
 from shroudfan_sim.model.slots import OUT, ENV
 from shroudfan_sim.model.vehicle import Vehicle, make_state
 from shroudfan_sim.sim.simcore import InitialCondition, SimCore, deck_quaternion_enu
+
+# the slots of the environment and output rows the tests read (by name, from the slot tables)
+GS = ENV.slice("ground")  # the ground plane
+EVEL = ENV.slice("ground_velocity")  # its point's velocity
+ENDOT = ENV.slice("ground_normal_rate")  # its normal rate
+ERATES = slice(min(EVEL.start, ENDOT.start), max(EVEL.stop, ENDOT.stop))  # both
+FS = slice(OUT.slice("total_force").start, OUT.slice("total_moment").stop)
 
 ALL = ["lateral_cyclic", "longitudinal_cyclic", "collective", "differential_collective"]
 FLAT = deck_quaternion_enu()
@@ -50,7 +56,7 @@ def test_one_moving_pose_pair_then_silence_does_not_carry_the_vehicle_away(vehic
     z2 = c.odom()[0][2]
     c.step(58 * 400)  # 60 s in all
     assert abs(c.odom()[0][2] - z2) < 0.01 and speed(c) < 0.01
-    assert np.allclose(c.E[0, sc._ERATES], 0.0)
+    assert np.allclose(c.E[0, ERATES], 0.0)
 
 
 def test_rolling_deck_whose_poses_stop_does_not_become_a_wall(vehicle):
@@ -165,7 +171,7 @@ def test_random_hostile_inputs_never_reach_the_state(vehicle):
         c.set_deck(t, pos, q, rng.choice(["odom", "", "map"]))
         c.set_controls(ALL, rng.normal(0, 1, 4) * rng.choice([1, 1e6, np.nan]))
         c.step(4)
-        assert np.all(np.isfinite(c.X)) and np.all(np.isfinite(c.OUT[0, sc._FS]))
+        assert np.all(np.isfinite(c.X)) and np.all(np.isfinite(c.OUT[0, FS]))
         if c.diverged:
             c.reset()
 
@@ -267,7 +273,7 @@ def test_fast_rising_deck_is_followed(vehicle):
         results.append(c.set_deck(1.0 + 0.1 * k, (0, 0, -300 + 2.5 * k), FLAT, "odom"))
         c.step(40)
     assert all(r == [] for r in results[4:])  # locked on from the 4th pose
-    assert c.E[0, sc._EVEL][2] == pytest.approx(-25.0)  # rising: NED down rate -25
+    assert c.E[0, EVEL][2] == pytest.approx(-25.0)  # rising: NED down rate -25
 
 
 def test_first_pose_above_the_vehicle_is_refused(vehicle):
@@ -289,7 +295,7 @@ def test_bad_stamps_and_foreign_frame_are_refused_and_counted(vehicle):
     assert "map" in c.set_deck(2.1, (0, 0, 0.1), FLAT, "map")[0]
     assert c.counters.deck_stamp == 3 and c.counters.deck_frame == 1
     assert c.set_deck(2.1, (0, 0, 0.05), FLAT, "") == []  # empty frame_id: odom
-    assert c.E[0, sc._EVEL][2] == pytest.approx(-0.5)  # from the stamps only
+    assert c.E[0, EVEL][2] == pytest.approx(-0.5)  # from the stamps only
 
 
 # -- 5. crash landings simulated to rest
@@ -352,7 +358,7 @@ def test_absurd_state_still_stops_and_keeps_the_last_finite_state(vehicle):
     c.step(1)
     assert c.diverged and "absurd" in c.diverged_reason
     c.reset()
-    c.E[0, sc._EVEL.start] = np.nan  # a NaN deck velocity, behind the checks
+    c.E[0, EVEL.start] = np.nan  # a NaN deck velocity, behind the checks
     c.step(1)
     assert c.diverged and "non-finite" in c.diverged_reason and np.all(np.isfinite(c.X))
 
@@ -411,7 +417,7 @@ def _on_incline(vehicle, deg):
     c = landed(vehicle)
     x = c.X[0].copy()
     eps = math.radians(deg)
-    c.E[0, sc._GS] = gnd.inclined(eps, (0.0, 0.0, x[2] + 0.22 - 0.005))
+    c.E[0, GS] = gnd.inclined(eps, (0.0, 0.0, x[2] + 0.22 - 0.005))
     xs = make_state(position_ned=x[0:3], euler=(-eps, 0.0, 0.0))
     assert quat_to_dcm(xs[6:10])[:, 2] @ c.E[0, ENV.slice("ground_normal")] == pytest.approx(1.0)
     c.X[0] = xs

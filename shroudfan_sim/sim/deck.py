@@ -4,19 +4,32 @@
 point, the normal, their rates; NED) from successive deck poses (sim_node's deck_pose
 input) or from a ship model's samples, and the finite flight deck (engine.FlightDeck): over
 the deck the row holds the deck plane, beyond its edges the sea (the deck is kept aside
-then and moved on with its rates).  The rules of the poses (simcore's module text):
+then and moved on with its rates).  The rules of the poses:
 
-* stamps positive and at least DECK_MIN_INTERVAL after the last accepted pose; the deck
-  velocity and normal rate from the stamps only, refused beyond DECK_MAX_SPEED,
-  DECK_MAX_ACCEL and DECK_MAX_NORMAL_RATE; a pose further than the jump limit from where the
-  deck was predicted to be (or turned by more than 0.5 rad) is a jump; refused jumps and
-  too fast poses are candidates: DECK_REACQUIRE consistent ones in a row re-acquire the deck;
-* a first (or re-acquired) deck may not put a contact point of the vehicle more than
-  DECK_PENETRATION_TOL into it;
-* a late pose (by up to DECK_MAX_INTERVAL on the receiver's clock) is moved on to now;
-* between poses the deck moves on with the measured rates until the next pose is due, for
-  DECK_LATE_HOLD s more while one is late, then the rates decay to zero over
-  DECK_STALE_DECAY s (``stale``).
+* stamps must be positive and at least ``DECK_MIN_INTERVAL`` after the last accepted
+  pose (zero, repeated, reversed or out-of-order stamps are refused); the deck velocity
+  and normal rate come from the stamps only and are refused beyond ``DECK_MAX_SPEED``,
+  ``DECK_MAX_ACCEL`` and ``DECK_MAX_NORMAL_RATE``; a pose further than ``deck_jump_limit``
+  from where the deck was predicted to be (or turned by more than 0.5 rad) is a jump.
+  Poses refused as jumps or as too fast are kept as candidates: ``DECK_REACQUIRE``
+  consistent candidates in a row (plausible speeds among themselves) re-acquire the deck
+  there, with a warning (``deck_reacquired``).
+* the first deck (the first pose ever, or a re-acquired one) must not put any contact point
+  of the vehicle (feet, hull rim) more than ``DECK_PENETRATION_TOL`` into it: a deck that
+  would appear above the feet is refused (``deck_implausible``) until the vehicle is above
+  it; a deck far below is fine (out of ground effect).
+* a pose is the deck at its stamp: given the receiver's time on the stamp's clock (``now``;
+  sim_node's own clock, which a /clock follower stamps with), a pose that arrives late by
+  up to ``DECK_MAX_INTERVAL`` is moved on to now with the measured rates (a late pose of a
+  heaving deck would otherwise put the deck where it was, a step under a resting vehicle).
+  A stamp on another clock (age negative or beyond DECK_MAX_INTERVAL) is taken as current.
+* between poses the deck moves on with the measured velocity and normal rate until the
+  next pose is due (one stamp interval after the last pose's stamp), and on at those rates
+  for ``DECK_LATE_HOLD`` seconds more while a pose is late (a loaded machine delays a
+  publisher by a few periods; a ship does not stop meanwhile); if none comes, the rates
+  decay linearly to zero over ``DECK_STALE_DECAY`` seconds and the deck stops
+  (``deck_stale`` is set and counted once per silence).  So the deck can move on at most
+  one interval plus DECK_LATE_HOLD + DECK_STALE_DECAY / 2 seconds of its last velocity.
 """
 
 from __future__ import annotations

@@ -38,13 +38,10 @@ class Pacer:
         self, real_time_factor=1.0, sim_time=0.0, clock=time.perf_counter, sleep=time.sleep,
         max_sleep=MAX_SLEEP,
     ):
-        if not real_time_factor >= 0.0:
-            raise ValueError(f"real_time_factor must be >= 0, got {real_time_factor!r}")
-        self.real_time_factor = float(real_time_factor)
         self.clock, self.sleep, self.max_sleep = clock, sleep, float(max_sleep)
         self.overruns = 0  # periods that started more than one period late
         self.measured = 0.0  # sim seconds per wall second since the last restart
-        self.restart(sim_time)
+        self.set_real_time_factor(real_time_factor, sim_time)
 
     def restart(self, sim_time):
         """Pace from now on: ``sim_time`` is due now (no catching up of what went before)."""
@@ -52,6 +49,7 @@ class Pacer:
         self.sim_start = float(sim_time)
 
     def set_real_time_factor(self, real_time_factor, sim_time):
+        """A new real-time factor (>= 0; 0: as fast as possible), paced from ``sim_time``."""
         if not real_time_factor >= 0.0:
             raise ValueError(f"real_time_factor must be >= 0, got {real_time_factor!r}")
         self.real_time_factor = float(real_time_factor)

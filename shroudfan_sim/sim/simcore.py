@@ -10,30 +10,8 @@ Input rules (each refusal is counted in ``counters`` and returned as a short tex
   empty message is refused and does not reset the command timeout; out-of-limit values are
   clamped (accepted).  The returned texts name a few joints at most ("... and N more").
 * deck poses (``set_deck``): the frame must be the odom frame (an empty frame_id is taken as
-  odom); stamps must be positive and at least ``DECK_MIN_INTERVAL`` after the last accepted
-  pose (zero, repeated, reversed or out-of-order stamps are refused); the deck velocity
-  and normal rate come from the stamps only and are refused beyond ``DECK_MAX_SPEED``,
-  ``DECK_MAX_ACCEL`` and ``DECK_MAX_NORMAL_RATE``; a pose further than ``deck_jump_limit``
-  from where the deck was predicted to be (or turned by more than 0.5 rad) is a jump.
-  Poses refused as jumps or as too fast are kept as candidates: ``DECK_REACQUIRE``
-  consistent candidates in a row (plausible speeds among themselves) re-acquire the deck
-  there, with a warning (``deck_reacquired``).
-* the first deck (the first pose ever, or a re-acquired one) must not put any contact point
-  of the vehicle (feet, hull rim) more than ``DECK_PENETRATION_TOL`` into it: a deck that
-  would appear above the feet is refused (``deck_implausible``) until the vehicle is above
-  it; a deck far below is fine (out of ground effect).
-* a pose is the deck at its stamp: given the receiver's time on the stamp's clock (``now``;
-  sim_node's own clock, which a /clock follower stamps with), a pose that arrives late by
-  up to ``DECK_MAX_INTERVAL`` is moved on to now with the measured rates (a late pose of a
-  heaving deck would otherwise put the deck where it was, a step under a resting vehicle).
-  A stamp on another clock (age negative or beyond DECK_MAX_INTERVAL) is taken as current.
-* between poses the deck moves on with the measured velocity and normal rate until the
-  next pose is due (one stamp interval after the last pose's stamp), and on at those rates
-  for ``DECK_LATE_HOLD`` seconds more while a pose is late (a loaded machine delays a
-  publisher by a few periods; a ship does not stop meanwhile); if none comes, the rates
-  decay linearly to zero over ``DECK_STALE_DECAY`` seconds and the deck stops
-  (``deck_stale`` is set and counted once per silence).  So the deck can move on at most
-  one interval plus DECK_LATE_HOLD + DECK_STALE_DECAY / 2 seconds of its last velocity.
+  odom); the rules of the poses themselves (stamps, rates, jumps, re-acquisition, a first
+  deck above the feet, late and missing poses) are sim.deck's (DeckTracker).
 
 The steps themselves (actuator rate limits and clamp, the compiled kernel, divergence) are
 sim.engine's, the deck-pose filtering sim.deck's (DeckTracker); SimCore schedules them.
@@ -68,19 +46,14 @@ from ..model.frames import (
     quat_to_dcm,
 )
 from ..model.params import CONTROL_NAMES
-from ..model.slots import CONTROLS, ENV, EULER_STATE, GROUND, OUT, STATE
+from ..model.slots import CONTROLS, ENV, EULER_STATE, GROUND, STATE
 from .deck import DeckTracker
 from .engine import Engine, FlightDeck, sample_wind
 from ..model.vehicle import Vehicle, make_env, make_state
 from .pacing import LockstepCredit
 
 # named slots of the flat arrays
-_GS = ENV.slice("ground")  # the ground plane in E
-_EVEL = ENV.slice("ground_velocity")  # its point's velocity in E
-_ENDOT = ENV.slice("ground_normal_rate")  # its normal rate in E
-_ERATES = slice(min(_EVEL.start, _ENDOT.start), max(_EVEL.stop, _ENDOT.stop))
 _GPOINT, _GNORMAL = GROUND.slice("point"), GROUND.slice("normal")
-_FS = slice(OUT.slice("total_force").start, OUT.slice("total_moment").stop)
 _I_VSLIP = prm.PI.v_slip
 _POS, _VEL, _QUAT, _RATES = (STATE.slice(g) for g in ("position", "velocity", "quat", "rates"))
 _WIND = ENV.slice("wind")
@@ -202,14 +175,10 @@ class SimCore:
     sensors: object = None
 
     def __post_init__(self):
-        if self.failsafe not in ("hold_trim", "hold_last"):
-            raise ValueError("failsafe must be 'hold_trim' or 'hold_last'")
+        self.set_command_policy(self.command_timeout, self.failsafe)
         self.rate = _finite("rate_hz", self.rate)
         if self.rate <= 0:
             raise ValueError(f"'rate_hz' must be > 0, got {self.rate!r}")
-        self.command_timeout = _finite("command_timeout", self.command_timeout)
-        if self.command_timeout < 0:
-            raise ValueError("'command_timeout' must be >= 0 (0: no timeout)")
         self.deck_jump_limit = _finite("deck_jump_limit", self.deck_jump_limit)
         self.env_period = _finite("env_period", self.env_period)
         if self.env_period <= 0:
@@ -217,18 +186,17 @@ class SimCore:
         self.beyond_height = _finite("beyond_height", self.beyond_height)
         self.flight_deck = FlightDeck.from_extent(self.deck_extent, self.beyond_height)
         self.deck_extent = None if self.flight_deck is None else self.flight_deck.extent
-        self.lockstep_steps = int(self.lockstep_steps)
-        if self.lockstep_steps < 1 or int(self.lockstep_credit_cap) < 1:
-            raise ValueError("'lockstep_steps' and 'lockstep_credit_cap' must be >= 1")
-        self._credit = LockstepCredit(self.lockstep_credit_cap)
+        self.set_lockstep_steps(self.lockstep_steps)
+        self._credit = LockstepCredit(self.lockstep_credit_cap)  # (refuses a cap below 1)
         self.dt = 1.0 / self.rate
         self._check_initial()
         self.limits = self.vehicle.params.control_limits
         self.P = self._integrator_params()
         self.engine = Engine(self.vehicle, self.dt, self.P)
+        self.counters = Counters()
         self.deck = DeckTracker(
             self.dt,
-            None,
+            self.counters,
             self._deepest_contact,
             self._co_move,
             jump_limit=self.deck_jump_limit,
@@ -240,8 +208,6 @@ class SimCore:
         self._out_now = np.zeros((1, dynamics.NOUT))  # the loads at the state the sensors sample
         self._xdot = np.zeros(STATE.N)
         self._index = {n: i for i, n in enumerate(CONTROL_NAMES)}
-        self.counters = Counters()
-        self.deck.counters = self.counters
         self.reset()
 
     # -- validation of everything that feeds the state ---------------------------------------
@@ -537,7 +503,6 @@ class SimCore:
             return [f"deck pose in frame {_few([frame_id])}, not '{self.odom_frame}': refused"]
         return self.deck.set_pose(self.t, stamp, position_enu, quat_enu, now)
 
-    # -- time ----------------------------------------------------------------------------
     # -- lockstep, pause, counters (what a driver such as sim_node sets) ---------------------
     @property
     def lockstep_credit(self):
@@ -579,6 +544,7 @@ class SimCore:
             raise ValueError(f"no counter {name!r}")
         setattr(self.counters, name, getattr(self.counters, name) + 1)
 
+    # -- time ----------------------------------------------------------------------------
     def step_lockstep(self):
         """In lockstep: advance one credit's worth (lockstep_steps) if an accepted command
         earned it; returns the steps taken (0: no credit, paused or diverged)."""
