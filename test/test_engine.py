@@ -175,3 +175,31 @@ def test_flight_deck_edges():
     assert FlightDeck.from_extent((0.0, 0.0, 0.0)) is None
     with pytest.raises(ValueError, match="deck_extent"):
         FlightDeck.from_extent((1.0, float("nan"), 1.0))
+
+
+def test_ship_flight_deck_edges_follow_the_ship_centreline():
+    """A spot off the ship's centreline: the side edges stay where the deck is (deck.width
+    about the centreline), not about the spot; the aft edge is deck.aft_edge."""
+    from shroudfan_sim.world.ship import Ship
+
+    on = Ship()
+    lever = on.spot_lever.copy()
+    lever[1] = 2.0  # 2 m to starboard of the centreline
+    off = Ship(spot=lever)
+    cfg = off.config
+    half = 0.5 * float(cfg["deck.width"])
+    deck = FlightDeck.of_ship(off)
+    C = np.tile(np.eye(3), (4, 1, 1))
+    # positions in the deck frame from the spot: just inside/outside each side edge, and
+    # just inside/outside the aft edge
+    aft = float(lever[0]) - float(cfg["deck.aft_edge"])
+    pos = np.array(
+        [
+            [0.0, half - 2.0 - 0.1, 0.0],  # inside the starboard edge
+            [0.0, -half - 2.0 + 0.1, 0.0],  # inside the port edge (4 m further from the spot)
+            [0.0, half - 2.0 + 0.1, 0.0],  # beyond the starboard edge
+            [-aft - 0.1, 0.0, 0.0],  # beyond the aft edge
+        ]
+    )
+    assert deck.over(pos, np.zeros((4, 3)), C).tolist() == [True, True, False, False]
+    assert FlightDeck.of_ship(on).centreline_offset == 0.0

@@ -25,7 +25,8 @@ import numpy as np
 
 from ..scenarios import landing
 from ..model import frames
-from ..model.slots import GROUND, STATE
+from ..model.slots import STATE
+from ..sim.engine import FlightDeck
 
 _POS, _VEL, _QUAT = (STATE.slice(g) for g in ("position", "velocity", "quat"))
 TRIM_HOLD = 0.5  # s of sim time the autopilot flies the trim at full speed waiting for its deck
@@ -62,7 +63,7 @@ def node_parameter_values(sc: Scenario, real_time_factor=1.0) -> dict:
     wind_from = frames.enu_yaw_from_ned_heading(wind.mean.direction_from)
     wind_from = float((wind_from + math.pi) % (2 * math.pi) - math.pi)
     deck_up = float(-st.spot_mean_ned[2])
-    sc_cfg = ship.config
+    deck = FlightDeck.of_ship(ship, landing.SEA_HEIGHT)
     height = float(-st.position_ned[2]) - deck_up
     case = {
         "landing.sea_state": int(c.sea_state),
@@ -94,10 +95,10 @@ def node_parameter_values(sc: Scenario, real_time_factor=1.0) -> dict:
             "initial.deck_height": deck_up,
             # the flight deck's edges (landing.fly_batch's: aft edge, sides; no forward edge,
             # the hangar's face is not one) and the sea beyond them
-            "deck.aft_length": float(ship.spot_lever[0] - sc_cfg["deck.aft_edge"]),
+            "deck.aft_length": deck.aft,
             "deck.fore_length": 0.0,
-            "deck.half_width": 0.5 * float(sc_cfg["deck.width"]),
-            "deck.beyond_height": float(-landing.SEA[GROUND.I.point_d]),
+            "deck.half_width": deck.half_width,
+            "deck.beyond_height": deck.sea_height,
             "wind.speed": float(wind.mean.speed_ref),
             "wind.direction_from": wind_from,
             "wind.turbulence": "none",
@@ -312,9 +313,7 @@ class Referee:
         self.collective = math.nan
         self.deck_quat = sc.ship.spot(0.0).quat  # deck frame -> NED at the last odom
         self.hist = {k: [] for k in landing.HISTORY} if record else None
-        sc_cfg = sc.ship.config
-        self.aft_edge = float(sc_cfg["deck.aft_edge"])
-        self.half_width = 0.5 * float(sc_cfg["deck.width"])
+        self.deck = FlightDeck.of_ship(sc.ship, landing.SEA_HEIGHT)  # as fly_batch's
 
     def on_contact(self, msg, x):
         self.contact = contact_normal_force(msg, x, self.deck_quat)
@@ -325,8 +324,7 @@ class Referee:
         self.deck_quat = spot.quat
         C = frames.quat_to_dcm(spot.quat)
         X = x[None]
-        r = C.T @ (x[_POS] - spot.position) + self.sc.ship.spot_lever
-        over = np.array([r[0] >= self.aft_edge and abs(r[1]) <= self.half_width])
+        over = self.deck.over(x[_POS][None], spot.position[None], C[None])
         r_d, v_d, Crel, gear_h = self.mon.update(
             t,
             X,

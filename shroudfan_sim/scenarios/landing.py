@@ -32,16 +32,15 @@ import numpy as np
 from ..control.autopilot import TrimLQR
 from ..control.deck_autopilot import DeckLandingAutopilot, DeckMotionMonitor, Phase
 from ..control.deck_autopilot import heading_matrix
-from ..model import ground as gnd
 from ..world import ship as shipmod
 from ..model import trim as trim_mod
 from ..world import wind as windmod
-from ..model.frames import euler_to_dcm, quat_to_dcm_batch
+from ..model.frames import euler_to_dcm, quat_to_dcm_batch, tilt_from_dcm
 from ..model.params import ParameterError, config_file, read_yaml, validate_leaves
 from ..model.schema import Field, finite, nonneg, open_interval, positive
 from ..sim.engine import Engine, FlightDeck, sample_wind
 from ..world.sensors import DeckRelative
-from ..model.slots import CONTROLS, ENV, GROUND, OUT, STATE
+from ..model.slots import CONTROLS, ENV, OUT, STATE
 from ..model.vehicle import Vehicle, make_env, make_state
 from .landing_report import HISTORY, TouchdownMonitor, gear_limit_load, history_of
 from .landing_report import record_history, report_text, write_history_csv
@@ -54,7 +53,6 @@ __all__ = [
     "LandingCase",
     "LandingResult",
     "Phase",
-    "SEA",
     "Start",
     "TouchdownMonitor",
     "environment",
@@ -292,33 +290,27 @@ def _spots(envs) -> _Spots:
     def stack(name):
         return np.stack([getattr(ev.spot, name) for ev in envs], axis=1)
 
-    position, velocity, quat = stack("position"), stack("velocity"), stack("quat")
+    quat = stack("quat")
     C = quat_to_dcm_batch(quat)
-    plane = np.zeros(position.shape[:2] + (GROUND.N,))
-    plane[..., GROUND.slice("point")] = position
-    plane[..., GROUND.slice("normal")] = stack("normal")
-    plane[..., GROUND.slice("velocity")] = velocity
-    plane[..., GROUND.slice("normal_rate")] = stack("normal_rate")
     return _Spots(
-        position=position,
-        velocity=velocity,
+        position=stack("position"),
+        velocity=stack("velocity"),
         omega=stack("omega_ned"),
         quat=quat,
         C=C,
-        tilt=np.arccos(np.clip(C[..., 2, 2], -1.0, 1.0)),
+        tilt=tilt_from_dcm(C),
         yaw=np.stack([ev.spot.euler[:, 2] for ev in envs], axis=1),
-        plane=plane,
+        plane=np.stack([ev.spot.ground_plane() for ev in envs], axis=1),
     )
 
 
 _POS, _GROUND = STATE.slice("position"), ENV.slice("ground")
 SEA_HEIGHT = 0.0  # m, ENU: the mean sea surface beyond the flight deck
-SEA = gnd.flat(SEA_HEIGHT)  # the same as the slots.GROUND plane (NED d = 0)
 
 
-def _start(cases, envs, veh, cfg):
-    """The batch at t = 0: each vehicle astern of its spot, moving with its ship, trimmed in
-    the mean wind there; (X, E, the autopilot)."""
+def _start(cases, envs, planes, veh, cfg):
+    """The batch at t = 0 (``planes``: the deck planes then): each vehicle astern of its spot,
+    moving with its ship, trimmed in the mean wind there; (X, E, the autopilot)."""
     n = len(cases)
     X = np.zeros((n, STATE.N))
     E = np.zeros((n, ENV.N))
@@ -335,7 +327,7 @@ def _start(cases, envs, veh, cfg):
             velocity_body=Ct.T @ st.ship_velocity,
             euler=(reg.euler_trim[0], reg.euler_trim[1], ev.ship.heading),
         )
-        E[i] = make_env(_plane(ev.spot, 0), wind_ned=st.wind)
+        E[i] = make_env(planes[i], wind_ned=st.wind)
     return X, E, DeckLandingAutopilot(veh, regs, psi, start_rel, cfg)
 
 
@@ -384,11 +376,11 @@ def fly_batch(cases, vehicle=None, config=None, record=False, progress=None):
     times = np.arange(n_ctl + 1) / crate
     envs = [environment(c, cfg, times) for c in cases]
     wall0 = time.perf_counter()
-    X, E, ap = _start(cases, envs, veh, cfg)
+    spots = _spots(envs)
+    X, E, ap = _start(cases, envs, spots.plane[0], veh, cfg)
     noise = np.array([c.sensor_noise for c in cases], dtype=float)  # each case's scale
     sensor = DeckRelative(n=n, seed=[c.seed for c in cases], noise=noise)
     mon = TouchdownMonitor(veh, n, cfg)
-    spots = _spots(envs)
     winds = [ev.wind for ev in envs]
     OUTS = np.zeros((n, OUT.N))
     U = ap.U.copy()
@@ -457,15 +449,6 @@ def fly_batch(cases, vehicle=None, config=None, record=False, progress=None):
         h = {key: v[: end[i] + 1] for key, v in hist.items()} if record else None
         results.append(LandingResult(c, rep, history_of(h, i) if record else None))
     return results
-
-
-def _plane(spot, k):
-    g = np.zeros(GROUND.N)
-    g[GROUND.slice("point")] = spot.position[k]
-    g[GROUND.slice("normal")] = spot.normal[k]
-    g[GROUND.slice("velocity")] = spot.velocity[k]
-    g[GROUND.slice("normal_rate")] = spot.normal_rate[k]
-    return g
 
 
 def fly(case: LandingCase = LandingCase(), vehicle=None, config=None, record=True):

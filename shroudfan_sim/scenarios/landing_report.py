@@ -14,7 +14,7 @@ import numpy as np
 from ..control.deck_autopilot import Phase
 from ..model.atmosphere import G0
 from ..model.contact import contact_points
-from ..model.frames import euler_from_dcm_batch, quat_to_dcm_batch
+from ..model.frames import euler_from_dcm_batch, quat_to_dcm_batch, tilt_from_dcm
 from ..model.slots import STATE
 
 
@@ -127,7 +127,7 @@ class TouchdownMonitor:
         live &= over
         if not np.any(live):
             return r_d, v_d, Crel, gear_h, rim_h
-        tilt = np.arccos(np.clip(Crel[:, 2, 2], -1.0, 1.0))
+        tilt = tilt_from_dcm(Crel)
         self.rim_strike[rows[live & (rim_h <= 0.0)]] = True
         new = live & ~self.touch[rows] & (gear_h <= 0.0)
         if np.any(new):
@@ -255,7 +255,7 @@ HISTORY = (
 def record_history(h, t, r_d, v_d, Crel, gear_h, phase, collective, contact, spot_pos):
     """Append one sample of N vehicles to the history lists ``h`` (keys HISTORY)."""
     eul = euler_from_dcm_batch(Crel)  # body relative to the deck
-    tilt = np.arccos(np.clip(Crel[:, 2, 2], -1.0, 1.0))
+    tilt = tilt_from_dcm(Crel)
     h["t"].append(t)
     h["height_m"].append(-r_d[:, 2].copy())
     h["feet_height_m"].append(gear_h.copy())

@@ -40,13 +40,15 @@ _WIND, _GROUND = ENV.slice("wind"), ENV.slice("ground")
 class FlightDeck:
     """A flight deck of finite size: its edges in the deck frame (FRD, x forward along the
     deck, y to starboard) from the deck's point (the landing spot) -- ``aft`` and ``fore``
-    along x, ``half_width`` either side of the centreline through the point (m; inf: no edge
-    on that side) -- and the flat sea at ENU height ``sea_height`` beyond them."""
+    along x, ``half_width`` either side of the centreline (m; inf: no edge on that side),
+    which runs ``centreline_offset`` m to port of the point (0: through it; a ship's spot off
+    its centreline) -- and the flat sea at ENU height ``sea_height`` beyond them."""
 
     aft: float = math.inf
     fore: float = math.inf
     half_width: float = math.inf
     sea_height: float = 0.0
+    centreline_offset: float = 0.0
 
     @classmethod
     def from_extent(cls, extent, sea_height=0.0):
@@ -66,12 +68,13 @@ class FlightDeck:
 
     @classmethod
     def of_ship(cls, ship, sea_height=0.0):
-        """A ship's flight deck (world.ship: deck.aft_edge, deck.width of its config) about
-        its landing spot (spot_lever, on the centreline): no forward edge (the hangar's
-        face is not one)."""
+        """A ship's flight deck (world.ship: deck.aft_edge, deck.width of its config, about
+        the ship's centreline) from its landing spot (spot_lever): no forward edge (the
+        hangar's face is not one)."""
         cfg = ship.config
         aft = float(ship.spot_lever[0]) - float(cfg["deck.aft_edge"])
-        return cls(aft, math.inf, 0.5 * float(cfg["deck.width"]), float(sea_height))
+        half = 0.5 * float(cfg["deck.width"])
+        return cls(aft, math.inf, half, float(sea_height), float(ship.spot_lever[1]))
 
     @property
     def extent(self):
@@ -88,7 +91,7 @@ class FlightDeck:
         edges."""
         r = np.einsum("nji,nj->ni", deck_C, np.asarray(position_ned) - point_ned)
         along = (-self.aft <= r[:, 0]) & (r[:, 0] <= self.fore)
-        return along & (np.abs(r[:, 1]) <= self.half_width)
+        return along & (np.abs(r[:, 1] + self.centreline_offset) <= self.half_width)
 
     def ground(self, over, plane):
         """The ground rows (N, GROUND.N): the deck plane where ``over``, the sea elsewhere."""
