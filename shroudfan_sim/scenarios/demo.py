@@ -19,6 +19,7 @@ from ..model import ground as gnd
 from ..model.frames import euler_from_quat
 from ..model.vehicle import Vehicle, flag_names, make_env, make_state
 from ..sim.engine import Engine
+from ..sim.pacing import Pacer
 
 OI = OUT_ROW.I
 SI = STATE.I
@@ -66,6 +67,7 @@ def fly(
     U = None  # the actuator positions
     n = int(round(duration * rate))
     t_wall0 = time.perf_counter()
+    pacer = Pacer(real_time_factor)
     out(
         f"shroudfan_sim demo: default vehicle, {rate:.0f} Hz integration, "
         f"autopilot at {control_rate:.0f} Hz, "
@@ -103,10 +105,8 @@ def fly(
                 f"power {OUT[0, OI.rot_power] / 1000:5.2f} kW | "
                 f"RTF {rtf:7.1f} | {flags}"
             )
-        if real_time_factor > 0:
-            lag = (t + dt) / real_time_factor - (time.perf_counter() - t_wall0)
-            if lag > 0.002:
-                time.sleep(lag)
+        if (k + 1) % sub == 0:  # paced once per control period
+            pacer.wait((k + 1) * dt, sub * dt)
     tgt, _ = scenario.setpoint(duration, start)
     err = np.linalg.norm(X[0, STATE.slice("position")] - tgt)
     out(
