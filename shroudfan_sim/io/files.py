@@ -1,6 +1,7 @@
 """Files written whole or not at all, and text files read with a size bound.
 
-Every output of the package goes through one primitive: the data is written under a
+The files that must never be seen half-written (the command line's outputs, campaign parts
+and manifests, a bag's metadata) go through one primitive: the data is written under a
 temporary name next to its destination (``.NAME.XXXXXXXX.tmpEXT``: the same file system,
 the same extension for writers that choose a format by it) and renamed onto the destination
 with os.replace, so a reader sees the old file or the new one, never half of one.
