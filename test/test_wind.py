@@ -183,6 +183,16 @@ def test_gridded_airwake_exact_on_nodes_and_trilinear(tmp_path):
         A.GriddedAirWake.load(tmp_path / "bad.csv")
 
 
+def test_gridded_airwake_csv_beyond_the_bound_is_refused(tmp_path):
+    # a header and then a sparse tail past CSV_LIMIT: refused at the bound with one line
+    p = tmp_path / "huge.csv"
+    with open(p, "wb") as f:  # sparse: no disk used
+        f.write(b"x,y,z,u,v,w\n")
+        f.truncate(A.CSV_LIMIT + 1)
+    with pytest.raises(ValueError, match=r"huge\.csv: larger than 256 MB$"):
+        A.GriddedAirWake.load(p)
+
+
 def test_builtin_wake_deficit_and_recovery():
     wk = A.HangarWake()
     H, xh, zd = wk.H, wk.xh, wk.z_deck

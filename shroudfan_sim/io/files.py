@@ -166,6 +166,17 @@ class NotUtf8(TextFileError):
         super().__init__(f"not UTF-8 text (byte 0x{byte:02x} on line {line})")
 
 
+def read_lines(path, limit, what="") -> list:
+    """The lines of a UTF-8 text file of at most ``limit`` bytes (any newline convention), a
+    ValueError naming the file (``what`` before its path) when it is larger or not UTF-8;
+    OSError when it cannot be read."""
+    try:
+        text = read_text(path, limit)
+    except TextFileError as exc:
+        raise ValueError(f"{what}{path}: {exc}") from None
+    return text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
+
+
 def read_text(path, limit) -> str:
     """The text of a UTF-8 file of at most ``limit`` bytes (a leading byte-order mark is
     kept); TooLarge or NotUtf8 otherwise, OSError when it cannot be read."""

@@ -20,7 +20,12 @@ import math
 
 import numpy as np
 
+from ..io.files import read_lines
 from . import ship as shipmod
+
+# bytes: the largest gridded air-wake CSV read (a CFD grid of 10^6 points is about 100 MB of
+# text; larger grids belong in .npz)
+CSV_LIMIT = 256 * 2**20
 
 
 class HangarWake:
@@ -194,29 +199,28 @@ class GriddedAirWake:
     @classmethod
     def _load_csv(cls, path):
         azimuth, header, rows = 0.0, None, []
-        with open(path, encoding="utf-8") as f:
-            for lineno, line in enumerate(f, 1):
-                s = line.strip()
-                if not s:
-                    continue
-                if s.startswith("#"):
-                    if "azimuth_deg" in s:
-                        azimuth = math.radians(float(s.split(":", 1)[1]))
-                    continue
-                cells = [c.strip() for c in s.split(",")]
-                if header is None:
-                    header = cells
-                    need = ["x", "y", "z", "u", "v", "w"]
-                    miss = [c for c in need if c not in header]
-                    if miss:
-                        raise ValueError(f"{path}: missing column(s) {', '.join(miss)}")
-                    cols = need + [c for c in ("sigma_u", "sigma_v", "sigma_w") if c in header]
-                    idx = [header.index(c) for c in cols]
-                    continue
-                try:
-                    rows.append([float(cells[i]) for i in idx])
-                except (ValueError, IndexError):
-                    raise ValueError(f"{path}: line {lineno}: expected numbers") from None
+        for lineno, line in enumerate(read_lines(path, CSV_LIMIT), 1):
+            s = line.strip()
+            if not s:
+                continue
+            if s.startswith("#"):
+                if "azimuth_deg" in s:
+                    azimuth = math.radians(float(s.split(":", 1)[1]))
+                continue
+            cells = [c.strip() for c in s.split(",")]
+            if header is None:
+                header = cells
+                need = ["x", "y", "z", "u", "v", "w"]
+                miss = [c for c in need if c not in header]
+                if miss:
+                    raise ValueError(f"{path}: missing column(s) {', '.join(miss)}")
+                cols = need + [c for c in ("sigma_u", "sigma_v", "sigma_w") if c in header]
+                idx = [header.index(c) for c in cols]
+                continue
+            try:
+                rows.append([float(cells[i]) for i in idx])
+            except (ValueError, IndexError):
+                raise ValueError(f"{path}: line {lineno}: expected numbers") from None
         a = np.array(rows, dtype=float)
         axes = [np.unique(a[:, i]) for i in range(3)]
         shape = tuple(len(ax) for ax in axes)

@@ -12,7 +12,7 @@ import csv
 
 import numpy as np
 
-from ..io.files import TextFileError, read_text
+from ..io.files import read_lines
 from .deck_state import DeckState, kinematics
 
 CSV_COLUMNS = ("t", "n", "e", "d", "roll", "pitch", "yaw")
@@ -88,13 +88,8 @@ class DeckReplay:
         """Read a deck-motion CSV (header t,n,e,d,roll,pitch,yaw; '#' comment lines) of at
         most CSV_LIMIT bytes: a ValueError naming the file when it is larger, not UTF-8 or
         malformed, OSError when it cannot be read."""
-        try:
-            text = read_text(path, CSV_LIMIT)
-        except TextFileError as exc:
-            raise ValueError(f"{path}: {exc}") from None
         rows, header = [], None
-        lines = text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
-        for lineno, line in enumerate(lines, 1):
+        for lineno, line in enumerate(read_lines(path, CSV_LIMIT), 1):
             s = line.strip()
             if not s or s.startswith("#"):
                 continue
