@@ -75,9 +75,14 @@ def _interruptible():
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
+def _finished_part(name):
+    return name.startswith("chunk-") and name.endswith(".parquet")
+
+
 def start_until_first_part(out, landing_file, *extra):
     """A campaign started in its own session (a terminal's process group), returned once its
-    first part file is written: (process, parts directory)."""
+    first part file is written (renamed into place: not its temporary, '.chunk-...'):
+    (process, parts directory)."""
     p = subprocess.Popen(
         campaign_cmd(out, landing_file, *extra),
         env=ENV,
@@ -89,7 +94,7 @@ def start_until_first_part(out, landing_file, *extra):
     )
     parts = out / cmp.PARTS
     t0 = time.monotonic()
-    while not (parts.is_dir() and any(n.endswith(".parquet") for n in os.listdir(parts))):
+    while not (parts.is_dir() and any(_finished_part(n) for n in os.listdir(parts))):
         assert p.poll() is None and time.monotonic() - t0 < 120
         time.sleep(0.02)
     return p, parts
@@ -378,7 +383,7 @@ def test_worker_killed_mid_campaign_loses_no_row(embedded, cluster, landing_file
     address, workers = cluster
     p, parts = start_until_first_part(tmp_path, landing_file, "--scheduler", address)
     os.killpg(workers[0].pid, signal.SIGKILL)  # the worker and its nanny, mid-campaign
-    written = [n for n in os.listdir(parts) if n.endswith(".parquet")]
+    written = [n for n in os.listdir(parts) if _finished_part(n)]
     assert len(written) < N_CHUNKS
     out, err = p.communicate(timeout=240)
     assert p.returncode == 0, err
@@ -400,7 +405,7 @@ def test_interrupted_campaign_resumes_without_flying_a_chunk_again(
     assert err.rstrip().endswith("shroudfan-sim campaign: interrupted")
     assert "KeyboardInterrupt" not in err, err  # the cluster's workers leave it to us
     names = sorted(os.listdir(parts))
-    assert names and all(n.startswith("chunk-") and n.endswith(".parquet") for n in names)
+    assert names and all(_finished_part(n) for n in names)
     assert len(names) < N_CHUNKS  # interrupted, with finished parts only
     assert not (tmp_path / cmp.MERGED).exists()
     before = parts_stat(tmp_path)

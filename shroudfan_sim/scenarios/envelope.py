@@ -43,17 +43,18 @@ def load(directory):
     merged = os.path.join(directory, MERGED)
     if os.path.isfile(merged):
         return read_rows(merged), True
+    d = os.path.join(directory, PARTS)
+    # the finished parts (a part being written is a hidden temporary, '.chunk-...')
     parts = (
-        sorted(p for p in os.listdir(os.path.join(directory, PARTS)) if p.endswith(".parquet"))
-        if os.path.isdir(os.path.join(directory, PARTS))
+        sorted(p for p in os.listdir(d) if p.endswith(".parquet") and not p.startswith("."))
+        if os.path.isdir(d)
         else []
     )
     if not parts:
         raise FileNotFoundError(f"'{directory}': no {MERGED} and no part files")
     rows = []
     for p in parts:
-        if not p.startswith("."):
-            rows.extend(read_rows(os.path.join(directory, PARTS, p)))
+        rows.extend(read_rows(os.path.join(d, p)))
     return rows, False
 
 
