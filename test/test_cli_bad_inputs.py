@@ -1,7 +1,7 @@
 """Every subcommand of `shroudfan-sim --help` under a table of bad values per flag (NaN,
 infinities, negative, huge, the wrong type, empty, a directory, the device /dev/zero, a corrupt
 or unusable file where the flag takes one): each is exit code 2 with one line on stderr, no
-traceback, naming the flag (or the file), and nothing on stdout.
+traceback, naming the flag (and the file, when the value is one), and nothing on stdout.
 
 In-process (cli.main): the value checks run before any work, and the work a command would
 start (a landing, a campaign, ROS nodes, a fit, a sweep, the conformance checks) is replaced
@@ -199,11 +199,10 @@ def _cases_of_the_grid_and_files():
     for flag in ("--sea-states", "--wod-speeds", "--wod-directions"):
         grid = tuple(v for v in NUMBERS if v != "1,2")  # (a grid of two values)
         c += _numbers(campaign, flag, grid + ("0:1:1e-9", "5:0", "1,,2"))
-    readable = ("{dir}", "/dev/zero", "{binary}", "{broken}", "{missing}")
-    c += [(campaign, f, v) for f in ("--dispersions", "--landing") for v in readable]
+    c += [(campaign, f, v) for f in ("--dispersions", "--landing") for v in IN_FILES]
     c += [(("envelope",), "{missing}", None), (("envelope",), "/dev/zero", None)]
     c += [(("envelope",), "{binary}", None), (("envelope",), "", None)]
-    c += [(("envelope", "{dir}"), "--plot", v) for v in OUT_FILES if v]
+    c += [(("envelope", "{dir}"), "--plot", v) for v in OUT_FILES]
     identify = ("identify", "--out", "{missing_out}")
     c += [(identify, v, None) for v in IN_FILES + ("{latin1}", "{table}")]
     return c
@@ -280,8 +279,9 @@ def test_a_bad_value_is_one_line_and_exit_2(case, files, no_work, capsys):
     else:
         names = [flag.split("=")[0]]
     if value and os.sep in _fill(value, files):
-        names.append(_fill(value, files))  # a file: it may be named instead of the flag
+        names.append(_fill(value, files))  # a file: the line names the flag and the file
     _one_line_naming(rc, out, err, *names)
+    assert all(n in err for n in names), (names, err)
 
 
 # --- the findings of issue 21, with their messages ---------------------------------------------

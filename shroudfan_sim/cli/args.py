@@ -129,24 +129,33 @@ def file_message(flag, path, msg):
     return f"{flag}: {msg}" if f"'{path}'" in msg else f"{flag} '{path}': {msg}"
 
 
+def config_input(flag, path, load, what, default):
+    """load(path) of a YAML given with flag; None is the packaged file ``default`` (whose
+    errors pass unchanged), '' is refused; a file that cannot be used is a CliError naming the
+    flag and the file."""
+    if path == "":
+        raise CliError(f"{flag}: empty path")
+    try:
+        return load(path)
+    except (ParameterError, CliError) as exc:
+        if path is None:
+            raise
+        raise CliError(file_message(flag, path, exc)) from None
+    except (ValueError, TypeError, KeyError, AttributeError, IndexError) as exc:
+        why = f"not a valid {what} ({type(exc).__name__}: {exc})"
+        raise CliError(file_message(flag, path or default, why)) from None
+
+
 def load_params(path, flag="--config"):
     """The vehicle of a YAML given with flag (None: the packaged config/vehicle.yaml); a file
     that cannot be used is a CliError naming the flag and the file."""
     from ..model import params as prm
 
-    if path == "":
-        raise CliError(f"{flag}: empty path")
-    if path is None:
-        return prm.load(path)
-    try:
-        _check_config(path)
-        return prm.load(path)
-    except (ParameterError, CliError) as exc:
-        raise CliError(file_message(flag, path, exc)) from None
-    except (ValueError, TypeError, KeyError, AttributeError, IndexError) as exc:
-        raise CliError(
-            file_message(flag, path, f"not a valid vehicle file ({type(exc).__name__}: {exc})")
-        ) from None
+    def load(p):
+        _check_config(p)
+        return prm.load(p)
+
+    return config_input(flag, path, load, "vehicle file", "config/vehicle.yaml")
 
 
 def _shown(text, n=60):

@@ -14,6 +14,7 @@ from .args import (
     axis,
     check_out_dir,
     check_out_file,
+    config_input,
     count,
     finite,
     load_params,
@@ -129,7 +130,6 @@ def add_campaign(sub):
 
 def _cmd_campaign(a):
     from ..scenarios import campaign as cmp
-    from ..scenarios import landing
 
     if a.scheduler is not None and a.workers is not None:
         raise CliError("--workers: the embedded cluster's size; not with --scheduler")
@@ -144,8 +144,14 @@ def _cmd_campaign(a):
         seeds=a.seeds,
         seed=a.seed,
         chunk=a.chunk or cmp.DEFAULT_CHUNK,
-        dispersions=cmp.load_dispersions(a.dispersions),
-        landing=landing.load_config(a.landing),
+        dispersions=config_input(
+            "--dispersions",
+            a.dispersions,
+            cmp.load_dispersions,
+            "dispersions file",
+            "config/dispersions.yaml",
+        ),
+        landing=landing_config(a.landing, "--landing"),
         vehicle=cmp.vehicle_choice(a.config),
     )
     try:
@@ -173,7 +179,7 @@ def _cmd_campaign(a):
 def _cmd_envelope(a):
     from ..scenarios import envelope as env
 
-    plot = check_out_file("--plot", a.plot) if a.plot else None
+    plot = check_out_file("--plot", a.plot) if a.plot is not None else None
     try:
         rows, complete = env.load(
             a.dir, skip_bad=a.skip_bad, log=lambda line: print(line, file=sys.stderr)
@@ -237,21 +243,9 @@ def add_land(sub):
 def landing_config(path, flag="--landing-config"):
     """The landing YAML of ``flag`` (None: config/landing.yaml), validated; a file that cannot
     be used is a CliError naming the flag and the file."""
-    from ..model.params import ParameterError
     from ..scenarios import landing
-    from .args import file_message
 
-    if path == "":
-        raise CliError(f"{flag}: empty path")
-    try:
-        return landing.load_config(path)
-    except ParameterError as exc:
-        if path is None:
-            raise
-        raise CliError(file_message(flag, path, exc)) from None
-    except (ValueError, TypeError, KeyError, AttributeError, IndexError) as exc:
-        why = f"not a valid landing file ({type(exc).__name__}: {exc})"
-        raise CliError(file_message(flag, path or "config/landing.yaml", why)) from None
+    return config_input(flag, path, landing.load_config, "landing file", "config/landing.yaml")
 
 
 def check_landing_case(case, vehicle, cfg):
