@@ -35,6 +35,20 @@ def ros_namespace(text):
     return text
 
 
+def topic_list(text):
+    """'all', or topic names separated by commas ('odom,imu,/clock'), each a ROS name."""
+    if text == "all":
+        return text
+    names = [t.strip() for t in text.split(",")]
+    for t in names:
+        if not t or not all(_NAME.fullmatch(n) for n in t.lstrip("/").split("/")):
+            raise argparse.ArgumentTypeError(
+                f"'{t[:60]}' is not a topic name (names of letters, digits and '_', none "
+                "starting with a digit, joined by '/'); give 'all' or names separated by ','"
+            )
+    return names
+
+
 def add_ros(sub):
     p = sub.add_parser(
         "ros",
@@ -101,6 +115,15 @@ def add_ros(sub):
     p.add_argument(
         "--namespace", type=ros_namespace, default="", help="namespace of sim_node's topics"
     )
+    p.add_argument(
+        "--topics",
+        type=topic_list,
+        default="all",
+        metavar="all|T1,T2",
+        help="the topics to record (names relative to --namespace): 'all' (default) is every "
+        "topic in the graph (under --namespace, its topics and /clock, /diagnostics, /tf, "
+        "/tf_static), found again every 0.5 s",
+    )
     p.set_defaults(func=_cmd_record)
     p = sub.add_parser("trim-request", help="ask a running trim_node for a trim (client helper)")
     add_trim_args(p)
@@ -166,9 +189,11 @@ def _cmd_record(a):
     from ..nodes import record
 
     check_new_dir("--out", a.out)
-    n = record.record(a.out, a.duration, storage=a.storage, namespace=a.namespace)
+    n, stopped = record.record(
+        a.out, a.duration, storage=a.storage, namespace=a.namespace, topics=a.topics
+    )
     print(f"recorded {n} messages to {a.out}")
-    return 0
+    return 1 if stopped else 0
 
 
 def _cmd_trim_request(a):

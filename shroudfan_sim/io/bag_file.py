@@ -1,19 +1,24 @@
-"""rosbag2 recording without the ros2 CLI: the pure-Python rosbags writer, fed with CDR bytes
-exactly as they travel on the wire.  Bags are rosbag2 version 8 (sqlite3 storage by default,
-mcap on request), with ros_distro ``jazzy`` and fully qualified topic names, readable by
-`ros2 bag info`, rosbags and the mcap readers.
+"""One rosbag2 on disk, written with the pure-Python rosbags writer from CDR bytes exactly
+as they travel on the wire: version 8 bags (sqlite3 storage by default, mcap on request),
+ros_distro ``jazzy``, fully qualified topic names, readable by `ros2 bag info`, rosbags and
+the mcap readers.  The recorder process (io/recorder.py) is this module's one writer.
 
-A recording survives the death of its process (SIGKILL, an OOM kill) up to the last
-``flush_period`` (0.5 s):
+The bag is readable at every moment up to the last ``flush_period`` (0.5 s), whatever kills
+the process writing it:
   * metadata.yaml is written when the bag is opened and rewritten (atomically) at every
     flush with the current message counts;
   * sqlite3: the pending rows are committed at every flush (rollback journal, a page cache
-    large enough that nothing uncommitted reaches the file between flushes);
-  * mcap: the pending chunk is closed at every flush and written, together with a
-    provisional DataEnd record and footer (summary offset 0: readers scan the chunks), in
-    one write; the next chunk overwrites the provisional tail, a clean close writes the full
-    summary.
-If the process died in the middle of a flush (a window of milliseconds), run
+    large enough that nothing uncommitted reaches the file between flushes, no fsync: a
+    killed process's writes are in the kernel's cache);
+  * mcap: the file ends with a provisional DataEnd record and footer from the moment it is
+    opened (summary offset 0: readers scan the chunks); at every flush the pending chunk is
+    closed and written together with a new provisional tail in one write over the old tail;
+    a clean close writes the full summary.
+A write that fails (a full disk, a file-size limit) ends the bag where its last flush left
+it: the half-written transaction or chunk is undone, a small reserve file kept in the bag
+since its opening is removed to make room, and metadata.yaml is rewritten from what the
+storage file holds, so rows and metadata agree (``BagFile.abandon``).
+If the writing process died in the middle of a flush (a window of microseconds), run
     python -m shroudfan_sim.io.recorder recover DIR
 which rolls back a half-written sqlite3 transaction, cuts a torn mcap tail back to the last
 complete chunk, and rewrites metadata.yaml from what the storage file holds.
@@ -24,12 +29,15 @@ from __future__ import annotations
 import io
 import os
 import struct
-import sys
 import time
 
 from .files import atomic_write_text
 
 ROS_DISTRO = "jazzy"
+# room kept in the bag's directory for the last metadata.yaml after a full disk (a few kB
+# per topic; removed at the close)
+RESERVE = ".reserve"
+RESERVE_BYTES = 1 << 18
 
 
 class _At(io.BytesIO):
@@ -53,7 +61,10 @@ _PROVISIONAL_TAIL = (
 )
 
 
-class BagRecorder:
+class BagFile:
+    """A bag being written; every method raises OSError or sqlite3.Error on a failed write
+    (the caller then calls abandon())."""
+
     def __init__(self, path, storage="sqlite3", flush_period=0.5):
         from rosbags.rosbag2 import StoragePlugin, Writer
         from rosbags.typesys import Stores, get_typestore
@@ -77,12 +88,20 @@ class BagRecorder:
         st = self.writer.storage
         if storage == "sqlite3":
             st.conn.execute("PRAGMA cache_size = -262144")  # 256 MB: no spill between commits
-            st.conn.execute("PRAGMA synchronous = NORMAL")
+            st.conn.execute("PRAGMA synchronous = OFF")
             st.cursor.execute("UPDATE schema SET ros_distro = ?", (ROS_DISTRO,))
             st.conn.commit()
         else:
             st.bio.flush()
             self._tail = st.bio.tell()
+            st.bio.write(_PROVISIONAL_TAIL)  # readable from the start
+            st.bio.flush()
+            st.bio.seek(self._tail)
+        try:
+            with open(os.path.join(path, RESERVE), "wb") as f:
+                f.write(b"\0" * RESERVE_BYTES)
+        except OSError as exc:
+            raise ValueError(f"bag directory '{path}': {exc.strerror}") from None
         orig_close = st.close
         # the metadata stored inside the storage file names the distribution too
         st.close = lambda version, metadata: orig_close(
@@ -112,6 +131,10 @@ class BagRecorder:
         if time.monotonic() - self._last_flush >= self.flush_period:
             self.flush()
 
+    def flush_due_in(self):
+        """Seconds until the next flush is due (0 when it is)."""
+        return max(0.0, self.flush_period - (time.monotonic() - self._last_flush))
+
     def flush(self):
         """Make everything written so far survive a kill of this process."""
         if self.writer is None:
@@ -137,9 +160,7 @@ class BagRecorder:
 
     def _write_metadata(self):
         w = self.writer
-        name = os.path.basename(os.path.normpath(self.path)) + (
-            ".mcap" if self.storage == "mcap" else ".db3"
-        )
+        name = self._storage_name()
         counts = {c.id: n for c, n in ((c, w.counts[c.id]) for c in w.connections)}
         write_metadata(
             self.path,
@@ -155,12 +176,51 @@ class BagRecorder:
             self.writer.close()
             self._write_metadata_after_close()
             self.writer = None
+            _remove_reserve(self.path)
+
+    def abandon(self):
+        """End the bag after a failed write at its last flush, in agreement with its
+        metadata; returns the number of messages it keeps."""
+        w, self.writer = self.writer, None
+        if w is None:
+            return 0
+        st = w.storage
+        try:
+            if st is not None and self.storage == "sqlite3":
+                try:
+                    st.conn.rollback()
+                finally:
+                    st.conn.close()  # a failed commit's hot journal: rolled back at the next open
+            elif st is not None:
+                try:
+                    st.bio.close()  # its buffer may hold part of the failed write: cut below
+                except OSError:
+                    pass
+                with open(os.path.join(self.path, self._storage_name()), "r+b") as f:
+                    f.truncate(self._tail)
+                    f.seek(self._tail)
+                    f.write(_PROVISIONAL_TAIL)
+        finally:
+            _remove_reserve(self.path)
+        return recover(self.path)
+
+    def _storage_name(self):
+        return os.path.basename(os.path.normpath(self.path)) + (
+            ".mcap" if self.storage == "mcap" else ".db3"
+        )
 
     def _write_metadata_after_close(self):
         p = os.path.join(self.path, "metadata.yaml")
         with open(p, encoding="utf-8") as f:
             text = f.read()
         atomic_write_text(p, text.replace("ros_distro: rosbags", f"ros_distro: {ROS_DISTRO}"))
+
+
+def known_type(msgtype):
+    """Whether a message type can be written (its definition is in the jazzy type store)."""
+    from rosbags.typesys import Stores, get_typestore
+
+    return msgtype in get_typestore(Stores.ROS2_JAZZY).fielddefs
 
 
 def write_metadata(bag, storage_file, storage, topics, start_ns, duration_ns):
@@ -215,6 +275,7 @@ def recover(bag):
     from rosbags.typesys import Stores, get_typestore
 
     bag = str(bag)
+    _remove_reserve(bag)
     name = os.path.basename(os.path.normpath(bag))
     db, mc = os.path.join(bag, name + ".db3"), os.path.join(bag, name + ".mcap")
     ts = get_typestore(Stores.ROS2_JAZZY)
@@ -257,6 +318,13 @@ def recover(bag):
     return n
 
 
+def _remove_reserve(bag):
+    try:
+        os.unlink(os.path.join(bag, RESERVE))
+    except OSError:
+        pass
+
+
 def _repair_mcap(path):
     """Cut a torn tail back to the last complete top-level record and close the file with a
     provisional DataEnd + footer."""
@@ -277,21 +345,3 @@ def _repair_mcap(path):
         f.seek(good)
         f.truncate()
         f.write(_PROVISIONAL_TAIL)
-
-
-def main(argv=None):
-    argv = sys.argv[1:] if argv is None else argv
-    if len(argv) != 2 or argv[0] != "recover":
-        print("usage: python -m shroudfan_sim.io.recorder recover BAG_DIR", file=sys.stderr)
-        return 2
-    try:
-        n = recover(argv[1])
-    except (ValueError, OSError) as exc:
-        print(f"recover: {exc}", file=sys.stderr)
-        return 2
-    print(f"{argv[1]}: {n} messages readable")
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

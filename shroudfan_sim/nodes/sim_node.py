@@ -146,7 +146,11 @@ class SimNode:
         if g["record_bag"]:
             from ..io.recorder import BagRecorder
 
-            self.recorder = BagRecorder(g["record_bag"], storage=g["record_storage"])  # names it
+            self.recorder = BagRecorder(  # a bag that cannot be made: ValueError naming it
+                g["record_bag"],
+                storage=g["record_storage"],
+                on_stop=lambda line: node.get_logger().error(line + "; the simulation goes on"),
+            )
         try:
             self._make_core(g)
         except BaseException:
