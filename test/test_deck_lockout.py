@@ -5,6 +5,7 @@ factor does not catch up an idle wait; every documented rate_hz starts a deck st
 with both packaged vehicles."""
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -12,6 +13,7 @@ import pytest
 from shroudfan_sim.model import params as prm
 from shroudfan_sim.model.slots import STATE
 from shroudfan_sim.model.vehicle import Vehicle
+from shroudfan_sim.nodes.common import header_ns, stamp_seconds
 from shroudfan_sim.nodes.sim_parameters import PARAMETERS
 from shroudfan_sim.sim import deck
 from shroudfan_sim.sim.lockstep import NS
@@ -27,18 +29,27 @@ def landed(vehicle, rate=400.0):
 
 
 def ros_stamp(ns):
-    """A header.stamp of ``ns`` integer nanoseconds as sim_node reads it: (sec, nanosec) of
-    builtin_interfaces/Time, then sec + 1e-9 nanosec (nodes.common.stamp_seconds)."""
-    sec, nanosec = divmod(int(ns), NS)
-    return sec + 1e-9 * nanosec
+    """A header.stamp of ``ns`` integer nanoseconds as sim_node hands it to SimCore.set_deck:
+    its seconds (nodes.common.stamp_seconds) and its integer nanoseconds (header_ns), the
+    stamp the rules compare."""
+    msg = SimpleNamespace(header=SimpleNamespace(stamp=SimpleNamespace()))
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(ns), NS)
+    return {"stamp": stamp_seconds(msg), "ns": header_ns(msg)}
+
+
+def deck_pose(c, stamp, z=0.0):
+    """c.set_deck of the flat deck at height z, stamped ``stamp`` (s, or a ros_stamp)."""
+    kw = stamp if isinstance(stamp, dict) else {"stamp": stamp}
+    return c.set_deck(position_enu=(0.0, 0.0, z), quat_enu=FLAT, frame_id="odom", **kw)
 
 
 def poses(c, stamps, z=0.0, steps=4):
-    """Feed deck poses at the stamps (s), ``steps`` integration steps after each; returns the
-    number that set the deck (accepted, or refused and re-acquiring the deck there)."""
+    """Feed deck poses at the stamps (s, or ros_stamp), ``steps`` integration steps after
+    each; returns the number that set the deck (accepted, or refused and re-acquiring the
+    deck there)."""
     accepted = 0
     for s in stamps:
-        probs = c.set_deck(s, (0.0, 0.0, z), FLAT, "odom")
+        probs = deck_pose(c, s, z)
         accepted += not probs or any("re-acquired" in p for p in probs)
         c.step(steps)
     return accepted
@@ -132,7 +143,26 @@ def test_deck_poses_at_exactly_1_khz_are_all_accepted(vehicle, base_ns):
     assert poses(c, stamps, steps=1) == 1000
     assert c.counters.deck_stamp == 0 and c.counters.total_rejected() == 0
     # and a pair 2 us apart is still too close
-    assert "too close" in c.set_deck(ros_stamp(base_ns + 999_002_000), (0, 0, 0), FLAT)[0]
+    assert "too close" in deck_pose(c, ros_stamp(base_ns + 999_002_000))[0]
+
+
+@pytest.mark.parametrize("sec", [1, 1_766_000_000])
+def test_deck_pose_stamps_are_compared_in_exact_integer_nanoseconds(vehicle, sec):
+    """sim_node hands SimCore the header's integer nanoseconds: at a wall-clock stamp (sec
+    = 1_766_000_000, where float seconds resolve 0.24 us) poses exactly 1 ms apart are all
+    accepted, and one 999_999 ns after the last is refused as too close (before: the stamps
+    went over in float seconds with a 1 us tolerance, and 999_999 ns was taken)."""
+    c = landed(vehicle, rate=1000.0)
+    base_ns = sec * NS
+    stamps = [ros_stamp(base_ns + k * deck.DECK_MIN_INTERVAL_NS) for k in range(200)]
+    assert poses(c, stamps, steps=1) == 200
+    assert c.counters.total_rejected() == 0
+    last = base_ns + 199 * deck.DECK_MIN_INTERVAL_NS
+    probs = deck_pose(c, ros_stamp(last + deck.DECK_MIN_INTERVAL_NS - 1))
+    assert probs and "too close" in probs[0] and "+0.999999 ms" in probs[0], probs
+    assert c.counters.deck_stamp == 1 and c.counters.total_rejected() == 1
+    # and the next pose exactly 1 ms after the last accepted one is taken
+    assert deck_pose(c, ros_stamp(last + deck.DECK_MIN_INTERVAL_NS)) == []
 
 
 # -- (c) lockstep at real_time_factor 1 does not catch up an idle wait -------------------------

@@ -2,14 +2,16 @@
 sec = 2e9 among them, then a publisher restarting its clock from 0; /diagnostics counts the
 stamp jumps and the re-acquisition, and no later pose is refused (before: every pose after
 the 2e9 one was refused as reversed until ~/reset).  The rules themselves are tested without
-ROS in test_deck_lockout.py."""
+ROS in test_deck_lockout.py.  And the stamps go to the rules in exact integer nanoseconds: at
+a wall-clock stamp poses exactly 1 ms apart are all accepted, one 999,999 ns after the last is
+refused as too close."""
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
 
 from rosutil import diag_values, domain_id, node_and_listener, stamp
-from shroudfan_sim.sim.deck import DECK_REACQUIRE
+from shroudfan_sim.sim.deck import DECK_MIN_INTERVAL_NS, DECK_REACQUIRE
 from shroudfan_sim.sim.lockstep import NS, stamp_ns
 
 
@@ -60,4 +62,34 @@ def test_stamps_far_in_the_future_or_restarted_lock_nothing_out_over_ros():
         assert int(d["deck_reacquired"]) == 1, d
         assert int(d["deck_stamp"]) == 0 and int(d["deck_jump"]) == 0, d
         assert int(d["rejected_total"]) == 1 + DECK_REACQUIRE, d
+        assert proc.poll() is None
+
+
+def test_wall_clock_stamps_are_compared_in_exact_nanoseconds_over_ros():
+    """sec = 1_766_000_000 (ROS wall time, where float seconds resolve 0.24 us): 50 poses
+    exactly 1 ms apart are all taken, the next 999,999 ns after the last is refused as too
+    close (before: it was taken, the stamps going over in float seconds with a 1 us
+    tolerance)."""
+    params = [("command_timeout", 100.0), ("initial.h_over_r", 4.0)]
+    with node_and_listener("sim_node", domain_id(22), params) as (proc, lis):
+        lis.listen(DiagnosticArray, "/diagnostics")
+        assert lis.spin_until(lambda: lis.msgs["/diagnostics"], 40), "sim_node did not publish"
+        pub = lis.publisher(PoseStamped, "deck_pose")
+        assert lis.spin_until(lambda: pub.get_subscription_count() > 0, 10)
+        base = 1_766_000_000 * NS
+        for k in range(50):
+            pub.publish(_pose(base + k * DECK_MIN_INTERVAL_NS))
+            lis.spin(0.005)  # (one at a time: none dropped, none queued behind another)
+
+        def counters():
+            n = len(lis.msgs["/diagnostics"])
+            assert lis.spin_until(lambda: len(lis.msgs["/diagnostics"]) > n + 1, 20)
+            d, _ = diag_values(lis.msgs["/diagnostics"][-1], "inputs")
+            return d
+
+        d = counters()
+        assert int(d["rejected_total"]) == 0, d
+        pub.publish(_pose(base + 49 * DECK_MIN_INTERVAL_NS + DECK_MIN_INTERVAL_NS - 1))
+        d = counters()
+        assert int(d["deck_stamp"]) == 1 and int(d["rejected_total"]) == 1, d
         assert proc.poll() is None

@@ -336,14 +336,16 @@ class SimNode:
             self._warn("wind", "wind: " + "; ".join(problems))
 
     def _on_deck(self, msg):
+        from .common import header_ns
+
         p = msg.pose.position
         o = msg.pose.orientation
-        stamp = stamp_seconds(msg)
+        stamp, ns = stamp_seconds(msg), header_ns(msg)  # ns: what the stamp rules compare
         with self.lock:
             # now on the clock sim_node stamps with (a /clock follower's poses are on it)
             now = self.core.t + self.clock_offset
             problems = self.core.set_deck(
-                stamp, (p.x, p.y, p.z), (o.w, o.x, o.y, o.z), msg.header.frame_id, now=now
+                stamp, (p.x, p.y, p.z), (o.w, o.x, o.y, o.z), msg.header.frame_id, now=now, ns=ns
             )
         self._input_arrived()
         if problems:

@@ -6,13 +6,13 @@ input) or from a ship model's samples, and the finite flight deck (engine.Flight
 the deck the row holds the deck plane, beyond its edges the sea (the deck is kept aside
 then and moved on with its rates).  The rules of the poses:
 
-* stamps are compared in integer nanoseconds (sim.lockstep.stamp_ns of the stamp in
-  seconds): they must be positive and at least ``DECK_MIN_INTERVAL_NS`` after the last
-  accepted pose, less ``DECK_STAMP_TOL_NS`` (zero, repeated, reversed or out-of-order stamps
-  are refused, ``deck_stamp``).  The tolerance is the resolution of a stamp handed over in
-  float seconds: sec + 1e-9 nanosec resolves 0.24 us at ROS wall-clock stamps (1.8e9 s), so
-  poses at exactly 1 kHz (ship_node's highest rate) are all accepted, and 1 us is still far
-  below any interval that gives a measurable rate.
+* stamps are compared in integer nanoseconds, exactly: sim_node hands over a header's
+  sec * 10**9 + nanosec (``ns``; a stamp given only in seconds is rounded to the
+  nanosecond, exact at sim-time stamps, while float seconds resolve only 0.24 us at ROS
+  wall-clock stamps of 1.8e9 s).  They must be positive and at least
+  ``DECK_MIN_INTERVAL_NS`` after the last accepted pose (zero, repeated, reversed,
+  out-of-order or too close stamps are refused, ``deck_stamp``): poses at exactly 1 kHz
+  (ship_node's highest rate) are all accepted, one 999,999 ns after the last is not.
 * a stamp jump (``deck_stamp_jump``): a stamp that runs more than ``DECK_STAMP_LEAD`` ahead
   of the receiver's time elapsed since the last accepted pose (``now``, sim_node's clock,
   which runs on after a divergence; sim time without it), or more than
@@ -56,6 +56,7 @@ then and moved on with its rates).  The rules of the poses:
 from __future__ import annotations
 
 import math
+import operator
 
 import numpy as np
 
@@ -68,7 +69,6 @@ from .lockstep import NS, stamp_ns
 
 DECK_MIN_INTERVAL = 1e-3  # s between deck pose stamps
 DECK_MIN_INTERVAL_NS = 1_000_000  # the same, in the integer nanoseconds stamps are compared in
-DECK_STAMP_TOL_NS = 1_000  # ns: the float-seconds handoff's resolution at wall-clock stamps
 DECK_STAMP_LEAD = 2.0  # s: a stamp further ahead of (or behind) the receiver's time is a jump
 DECK_MAX_SPEED = 30.0  # m/s, a ship deck (or a fast platform)
 DECK_MAX_ACCEL = 5.0 * G0  # m/s^2
@@ -186,19 +186,22 @@ class DeckTracker:
             self.E[0, _GS] = fd.sea
 
     # -- poses -------------------------------------------------------------------------
-    def set_pose(self, t, stamp, position_enu, quat_enu, now=None, current=False):
+    def set_pose(self, t, stamp, position_enu, quat_enu, now=None, current=False, ns=None):
         """A deck pose in odom (ENU) at sim time t: a point of the deck and its attitude
-        quaternion (w, x, y, z), whose z axis is the deck normal; ``now`` the receiver's time
-        on the stamp's clock (None: the pose is current); ``current``: the pose is stamped
-        with the sim time t itself (a lockstep answer), so a stamp 0 at t = 0 is a time, not
-        a missing stamp.  Returns a list of problems (empty if accepted; a re-acquisition is
-        accepted with a warning text)."""
+        quaternion (w, x, y, z), whose z axis is the deck normal; ``stamp`` in seconds, ``ns``
+        the same stamp in integer nanoseconds (a header's sec * 10**9 + nanosec: the one the
+        rules compare; None: ``stamp`` to the nearest nanosecond); ``now`` the receiver's
+        time on the stamp's clock (None: the pose is current); ``current``: the pose is
+        stamped with the sim time t itself (a lockstep answer), so a stamp 0 at t = 0 is a
+        time, not a missing stamp.  Returns a list of problems (empty if accepted; a
+        re-acquisition is accepted with a warning text)."""
         self.t = t
         # the receiver's time the stamp leads are measured on: now (sim_node's clock, /clock,
         # which runs on after a divergence while sim time holds), else sim time
         self._recv = t if now is None or not math.isfinite(float(now)) else float(now)
         try:
             stamp = float(stamp)
+            ns = None if ns is None else operator.index(ns)
             p = np.asarray(position_enu, dtype=float).reshape(3)
             q = np.asarray(quat_enu, dtype=float).reshape(4)
         except (TypeError, ValueError):
@@ -220,7 +223,7 @@ class DeckTracker:
         age = 0.0 if now is None else float(now) - stamp
         self._pose_age = age if 0.0 <= age <= DECK_MAX_INTERVAL else 0.0  # (else another clock)
         p_ned = enu_to_ned(p)
-        s_ns = stamp_ns(stamp)
+        s_ns = stamp_ns(stamp) if ns is None else ns
         if self.last is None:
             return self._new_deck(s_ns, p_ned, n_ned, None, "first deck pose")
         t0, p0, n0, v0, r0 = self.last
@@ -235,7 +238,7 @@ class DeckTracker:
                 "refused"
             )
             return [problem] + self._candidate(s_ns, p_ned, n_ned)
-        if d_ns < DECK_MIN_INTERVAL_NS - DECK_STAMP_TOL_NS:
+        if d_ns < DECK_MIN_INTERVAL_NS:
             self.counters.deck_stamp += 1
             what = (
                 "repeated" if d_ns == 0
@@ -294,7 +297,7 @@ class DeckTracker:
             d_ns = stamp - t1
             dt = d_ns / NS
             ok = (
-                d_ns >= DECK_MIN_INTERVAL_NS - DECK_STAMP_TOL_NS
+                d_ns >= DECK_MIN_INTERVAL_NS
                 and dt - (self._recv - r1) <= DECK_STAMP_LEAD
             )
             if ok:

@@ -474,11 +474,11 @@ class SimCore:
             self.gate.hold("wind")
         return []
 
-    def _lockstep_check(self, topic, stamp):
+    def _lockstep_check(self, topic, stamp, ns=None):
         """(the gate's verdict, None: go on and apply the input | the problems to return):
         in lockstep an input of a topic that takes part is applied only when it answers the
         state waited on (sim.lockstep.Gate.check); a repeat is dropped, a foreign stamp (or
-        none) refused and counted."""
+        none) refused and counted.  ``ns``: the stamp in integer nanoseconds, if known."""
         if not self.lockstep:
             return "free", None
         if stamp is None:
@@ -486,7 +486,7 @@ class SimCore:
                 return "free", None
             self.counters.foreign_stamp += 1
             return "ahead", [f"{topic} without a stamp in lockstep: refused"]
-        s = stamp_ns(stamp)
+        s = stamp_ns(stamp) if ns is None else ns
         verdict = self.gate.check(topic, s)
         if verdict in ("held", "repeat"):
             self.counters.repeated_answer += 1
@@ -565,26 +565,28 @@ class SimCore:
         pts = x[_POS] + np.concatenate([gear, rim]) @ C.T
         return float(np.max((pts - p_ned) @ n_ned))
 
-    def set_deck(self, stamp, position_enu, quat_enu, frame_id=None, now=None):
+    def set_deck(self, stamp, position_enu, quat_enu, frame_id=None, now=None, ns=None):
         """A deck pose in odom (ENU): a point of the deck and its attitude quaternion (w, x, y, z),
-        whose z axis is the deck normal; ``stamp`` in seconds, ``frame_id`` (None: not checked;
-        "" is taken as the odom frame), ``now`` the receiver's time on the stamp's clock (s;
-        None: the pose is taken as current).  The deck velocity and normal rate follow from the
-        previous pose and the stamps.  Returns a list of problems (empty if accepted; a
-        re-acquisition is accepted with a warning text)."""
+        whose z axis is the deck normal; ``stamp`` in seconds, ``ns`` the same stamp in integer
+        nanoseconds (sim_node: the header's sec * 10**9 + nanosec, compared exactly; None:
+        ``stamp`` to the nearest nanosecond), ``frame_id`` (None: not checked; "" is taken as
+        the odom frame), ``now`` the receiver's time on the stamp's clock (s; None: the pose is
+        taken as current).  The deck velocity and normal rate follow from the previous pose
+        and the stamps.  Returns a list of problems (empty if accepted; a re-acquisition is
+        accepted with a warning text)."""
         if self.ship is not None:
             self.counters.deck_from_model += 1
             return ["deck pose ignored: the deck comes from the ship model"]
         if frame_id is not None and frame_id not in ("", self.odom_frame):
             self.counters.deck_frame += 1
             return [f"deck pose in frame {_few([frame_id])}, not '{self.odom_frame}': refused"]
-        verdict, refused = self._lockstep_check("deck_pose", stamp)
+        verdict, refused = self._lockstep_check("deck_pose", stamp, ns)
         if refused is not None:
             return refused
         before = self.counters.total_rejected()
         # a lockstep answer is stamped with the state's own time, t = 0 included
         problems = self.deck.set_pose(
-            self.t, stamp, position_enu, quat_enu, now, current=verdict == "now"
+            self.t, stamp, position_enu, quat_enu, now, current=verdict == "now", ns=ns
         )
         if verdict == "now" and self.counters.total_rejected() == before:
             self.gate.hold("deck_pose")
