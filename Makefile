@@ -4,15 +4,19 @@ PYTHON ?= python3
 PY      = $(VENV)/bin/python
 STAMP   = $(VENV)/.installed
 SOURCES = $(shell find shroudfan_sim config -name '*.py' -o -name '*.yaml')
+# the interface packages built into the venv (tools/build_interfaces.py: tf2_msgs's TFMessage,
+# which the PyPI wheels lack, and shroudfan_sim_interfaces), their sources and the builder
+INTERFACES = $(shell find interfaces -type f) tools/build_interfaces.py
 
 .PHONY: setup run demo land test test-fast lint bench tune clean
 
 setup: $(STAMP)
 
-$(STAMP): requirements.txt setup.py setup.cfg package.xml $(SOURCES)
+$(STAMP): requirements.txt setup.py setup.cfg package.xml $(SOURCES) $(INTERFACES)
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -r requirements.txt
+	$(PY) tools/build_interfaces.py   # cmake + rosidl into the venv's prefix (~30 s)
 	$(PY) -m pip install --quiet --no-deps --force-reinstall .
 	$(VENV)/bin/shroudfan-sim warm   # compile every kernel the nodes use once (numba cache)
 	touch $(STAMP)

@@ -40,6 +40,7 @@ ROS_MODULES = {
     "diagnostic_msgs",
     "tf2_msgs",
     "tf2_ros",
+    "shroudfan_sim_interfaces",
     "launch",
     "launch_ros",
 }

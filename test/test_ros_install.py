@@ -1,5 +1,7 @@
-"""The ROS-install path: colcon build of the package in a scratch workspace, the layout
-`ros2 run` relies on, and the installed executable started and heard from."""
+"""The ROS-install path: colcon build of the package and of its interface package in a
+scratch workspace (as docs/ros.md tells a ROS user: the repository in src/, `--base-paths src
+src/shroudfan_sim/interfaces`), the layout `ros2 run` relies on, and the installed
+executables started and heard from, with the workspace's interfaces."""
 
 import glob
 import os
@@ -12,6 +14,9 @@ import pytest
 from rosutil import Listener, domain_id
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
+sys.path.insert(0, os.path.join(ROOT, "tools"))
+import build_interfaces  # noqa: E402  (the CMake arguments a build over the wheels needs)
+
 VENV = sys.prefix
 COLCON = shutil.which("colcon") or os.path.join(os.path.dirname(sys.executable), "colcon")
 
@@ -29,7 +34,7 @@ def workspace(tmp_path_factory):
     src.mkdir(parents=True)
     for name in ("package.xml", "setup.py", "setup.cfg", "README.md", "LICENSE"):
         shutil.copy(os.path.join(ROOT, name), src / name)
-    for d in ("resource", "config", "launch", "shroudfan_sim"):
+    for d in ("resource", "config", "launch", "shroudfan_sim", "interfaces"):
         shutil.copytree(
             os.path.join(ROOT, d), src / d, ignore=shutil.ignore_patterns("__pycache__")
         )
@@ -37,12 +42,18 @@ def workspace(tmp_path_factory):
         os.environ,
         PATH=os.path.dirname(sys.executable) + os.pathsep + os.environ.get("PATH", ""),
         AMENT_PREFIX_PATH=VENV,
+        CMAKE_PREFIX_PATH=VENV,
     )
+    paths = ["--base-paths", "src", "src/shroudfan_sim/interfaces"]
     listed = subprocess.run(
+        [COLCON, "list", *paths], cwd=ws, env=env, capture_output=True, text=True, check=True
+    )
+    plain = subprocess.run(
         [COLCON, "list"], cwd=ws, env=env, capture_output=True, text=True, check=True
     )
     r = subprocess.run(
-        [COLCON, "build", "--packages-select", "shroudfan_sim"],
+        [COLCON, "build", *paths, "--packages-select", "shroudfan_sim_interfaces",
+         "shroudfan_sim", "--cmake-args", *build_interfaces.cmake_args()],
         cwd=ws,
         env=env,
         capture_output=True,
@@ -51,7 +62,7 @@ def workspace(tmp_path_factory):
     )
     assert r.returncode == 0, r.stdout + r.stderr
     seeded = _seed_kernel_cache(ws)
-    yield ws, listed.stdout
+    yield ws, listed.stdout, plain.stdout
     for d in seeded:
         shutil.rmtree(d, ignore_errors=True)
 
@@ -108,14 +119,68 @@ def _seed_kernel_cache(ws):
 
 
 def test_colcon_sees_an_ament_python_package(workspace):
-    _, listed = workspace
+    _, listed, _ = workspace
     assert (
         "shroudfan_sim" in listed and "(ros.ament_python)" in listed
     )  # package.xml passed catkin_pkg
 
 
+def test_colcon_sees_the_interfaces_with_the_documented_base_paths(workspace):
+    """colcon does not descend into a package's directory: a plain `colcon build` finds the
+    root package alone, the documented --base-paths both; the pip set-up's tf2_msgs copy is
+    never found (interfaces/pip_only/COLCON_IGNORE), so a ROS install uses the
+    distribution's."""
+    _, listed, plain = workspace
+    names = {line.split()[0]: line for line in listed.splitlines() if line.strip()}
+    assert set(names) == {"shroudfan_sim", "shroudfan_sim_interfaces"}, listed
+    assert "(ros.ament_cmake)" in names["shroudfan_sim_interfaces"]
+    assert [line.split()[0] for line in plain.splitlines() if line.strip()] == ["shroudfan_sim"]
+    assert "tf2_msgs" not in listed
+
+
+def _ws_env(ws, dom=None):
+    """The environment `source install/setup.bash` would give (the two packages' prefixes
+    before the venv's; the interfaces' libraries on the library path)."""
+    inst = ws / "install"
+    site = next((inst / "shroudfan_sim").glob("lib/python3*/site-packages"))
+    isite = next((inst / "shroudfan_sim_interfaces").glob("lib/python3*/site-packages"))
+    env = dict(
+        os.environ,
+        AMENT_PREFIX_PATH=os.pathsep.join(
+            [str(inst / "shroudfan_sim"), str(inst / "shroudfan_sim_interfaces"), VENV]
+        ),
+        PYTHONPATH=f"{site}{os.pathsep}{isite}",
+        LD_LIBRARY_PATH=os.pathsep.join(
+            [str(inst / "shroudfan_sim_interfaces" / "lib"), os.environ.get("LD_LIBRARY_PATH", "")]
+        ),
+    )
+    if dom is not None:
+        env["ROS_DOMAIN_ID"] = str(dom)
+    return env
+
+
+def test_the_workspace_interfaces_are_the_ones_imported(workspace):
+    ws, _, _ = workspace
+    inst = ws / "install" / "shroudfan_sim_interfaces"
+    assert (inst / "share" / "shroudfan_sim_interfaces" / "srv" / "Trim.srv").is_file()
+    assert (
+        inst / "share" / "ament_index" / "resource_index" / "rosidl_interfaces"
+        / "shroudfan_sim_interfaces"
+    ).is_file()
+    code = (
+        "import shroudfan_sim_interfaces.srv as s; from shroudfan_sim_interfaces.srv import Trim;"
+        "Trim.Request(speed=10.0, h_over_r=1.0); print(s.__file__)"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=_ws_env(ws), capture_output=True, text=True,
+        timeout=60,
+    )
+    assert out.returncode == 0, out.stderr
+    assert str(inst) in out.stdout
+
+
 def test_install_layout_for_ros2_run(workspace):
-    ws, _ = workspace
+    ws, _, _ = workspace
     inst = ws / "install" / "shroudfan_sim"
     for exe in ("sim_node", "trim_node", "autopilot_node", "ship_node", "landing_referee"):
         p = inst / "lib" / "shroudfan_sim" / exe
@@ -142,7 +207,7 @@ def test_install_layout_for_ros2_run(workspace):
 def test_installed_sim_node_runs(workspace):
     from nav_msgs.msg import Odometry
 
-    ws, _ = workspace
+    ws, _, _ = workspace
     inst = ws / "install" / "shroudfan_sim"
     site = next(inst.glob("lib/python3*/site-packages"))
     dom = domain_id(995)
