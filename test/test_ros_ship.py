@@ -27,10 +27,41 @@ DECK_REJECTIONS = (
     "deck_jump",
     "nonfinite_deck",
     "deck_stamp",
+    "deck_stamp_jump",
     "deck_speed",
     "deck_frame",
     "deck_implausible",
 )
+
+
+def deck_rejections(vals):
+    """{name: count} of the DECK_REJECTIONS in the values of a /diagnostics "inputs" status; a
+    name the status lacks fails the test, naming it (a renamed counter is not read as 0)."""
+    missing = [k for k in DECK_REJECTIONS if k not in vals]
+    assert not missing, f"/diagnostics 'inputs' has no {missing} (its values: {sorted(vals)})"
+    return {k: int(vals[k]) for k in DECK_REJECTIONS}
+
+
+def test_deck_rejections_name_every_deck_refusal_counter():
+    """DECK_REJECTIONS is each counter of sim.simcore.Counters (every one of them a value of
+    /diagnostics "inputs") that refuses a deck pose: one with "deck" in its name that counts
+    into total_rejected; and one missing from the diagnostics fails the lookup."""
+    from dataclasses import fields
+
+    from shroudfan_sim.sim.simcore import Counters
+
+    refusals = set()
+    for f in fields(Counters):
+        c = Counters()
+        setattr(c, f.name, 1)
+        if "deck" in f.name and c.total_rejected() == 1:
+            refusals.add(f.name)
+    assert set(DECK_REJECTIONS) == refusals
+    vals = {k: "0" for k in DECK_REJECTIONS}
+    assert deck_rejections(vals) == dict.fromkeys(DECK_REJECTIONS, 0)
+    del vals["deck_stamp_jump"]
+    with pytest.raises(AssertionError, match="deck_stamp_jump"):
+        deck_rejections(vals)
 
 
 def model_ship(sea_state, speed, heading, wave_from_relative, seed, x, y):
@@ -317,7 +348,7 @@ def test_sim_node_rides_the_deck_of_ship_node():
     for arr in lis.msgs["/diagnostics"]:
         vals, _ = diag_values(arr, "inputs")
         if vals is not None:
-            counts.append((stamp(arr), {k: int(vals[k]) for k in DECK_REJECTIONS}))
+            counts.append((stamp(arr), deck_rejections(vals)))
     after = [c for t, c in counts if t >= 1.0]
     assert len(after) >= 2, counts
     assert after[0] == after[-1], (counts, out_sim[-2000:])
