@@ -246,3 +246,29 @@ def test_installed_sim_node_runs(workspace):
             text=True,
         ).stdout
     )
+
+
+def test_installed_trim_node_serves_the_typed_trim(workspace):
+    """The installed trim_node, with the workspace's shroudfan_sim_interfaces, answers ~/trim
+    (what `ros2 service call /trim_node/trim shroudfan_sim_interfaces/srv/Trim` does)."""
+    from shroudfan_sim_interfaces.srv import Trim
+
+    ws, _, _ = workspace
+    dom = domain_id(996)
+    proc = subprocess.Popen(
+        [str(ws / "install" / "shroudfan_sim" / "lib" / "shroudfan_sim" / "trim_node")],
+        env=_ws_env(ws, dom),
+        cwd=str(ws),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    lis = Listener(dom)
+    try:
+        r = lis.call(Trim, "/trim_node/trim", Trim.Request(speed=10.0, h_over_r=1.0), 120)
+    finally:
+        lis.close()
+        proc.terminate()
+        out = proc.communicate(timeout=20)[0]
+    assert r.feasible and r.power > 0 and r.collective > 0, r
+    assert "is not served" not in out and "Traceback" not in out, out

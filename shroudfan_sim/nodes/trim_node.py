@@ -1,16 +1,24 @@
 """trim_node: trim points (and optionally A, B and named eigenvalues) on request.
 
-Standard interfaces only.  A condition is
+A condition is
     speed (m/s, 0-60), h_over_r (0: out of ground effect; else 0 < h/R <= 1e6),
     ground_inclination (rad, |.| <= pi/4), flight_path (rad, climb > 0, |.| <= pi/6),
     heading (rad, ENU yaw as sim_node's initial.heading: 0 east, pi/2 north), with_modes (bool)
-and there are two ways to ask:
+and there are three ways to ask:
 
-* race-free, one call: ``~/solve_condition`` (rcl_interfaces/srv/SetParametersAtomically):
-  the request's ``parameters`` carry the condition (any subset; the rest take the defaults
-  above: 0, false), the reply's ``result.successful`` says whether a feasible trim exists and
-  ``result.reason`` holds the result as JSON (a refused condition: successful false and a
-  JSON whose ``reason`` names the value).  Concurrent clients cannot interfere.
+* typed, one call: ``~/trim`` (shroudfan_sim_interfaces/srv/Trim): the request's named fields
+  are the condition (unset: 0, false), the response's the result: feasible, reason, the four
+  controls (rad), roll/pitch/yaw (REP 103, rad) and the same attitude as a quaternion, power
+  (W), k, the hull's coefficients and moment, and with_modes the eigenvalues (real and
+  imaginary parts, 1/s) with their mode names and A, B row-major.  Served when the interface
+  package is installed (``make setup`` builds it; in a ROS install it is the second package
+  of the repository).
+* race-free, one call, standard interfaces only: ``~/solve_condition``
+  (rcl_interfaces/srv/SetParametersAtomically): the request's ``parameters`` carry the
+  condition (any subset; the rest take the defaults above: 0, false), the reply's
+  ``result.successful`` says whether a feasible trim exists and ``result.reason`` holds the
+  result as JSON (a refused condition: successful false and a JSON whose ``reason`` names
+  the value).  Concurrent clients cannot interfere.
 * the node's parameters (same names, same limits, validated when set), set atomically with
   the parameter service, then ``~/solve`` (std_srvs/Trigger): success = a feasible trim,
   message = the JSON.  Another client may change the parameters in between; the JSON's
@@ -25,6 +33,8 @@ from north), ``state``, ``A``, ``B``, ``modes``.  The same JSON is published, la
 ``~/result`` (std_msgs/String) and the trim controls on ``~/controls`` (sensor_msgs/JointState).
 
 From the command line (ROS install):
+  ros2 service call /trim_node/trim shroudfan_sim_interfaces/srv/Trim \\
+    "{speed: 10.0, h_over_r: 1.0}"
   ros2 service call /trim_node/solve_condition rcl_interfaces/srv/SetParametersAtomically \\
     "{parameters: [{name: speed, value: {type: 3, double_value: 10.0}},
                    {name: h_over_r, value: {type: 3, double_value: 1.0}}]}"
@@ -93,6 +103,40 @@ DEFAULTS = {
 CONDITION = ("speed", "h_over_r", "ground_inclination", "flight_path", "heading", "with_modes")
 
 
+def fill_trim_response(response, d):
+    """The Trim response (shroudfan_sim_interfaces/srv/Trim) of a result dict of ``solve``
+    (or of a refused condition: converged false and a reason).  Fields the result lacks keep
+    their zero defaults; ``feasible`` says whether the numbers are a trim."""
+    from ..model.params import CONTROL_NAMES
+
+    response.feasible = bool(d.get("converged"))
+    response.reason = str(d.get("reason") or "")
+    for name in CONTROL_NAMES:
+        setattr(response, name, float(d.get("controls", {}).get(name, 0.0)))
+    rep = d.get("rep103")
+    if rep:
+        response.roll, response.pitch, response.yaw = rep["roll"], rep["pitch"], rep["yaw"]
+        o = response.orientation
+        o.w, o.x, o.y, o.z = (float(v) for v in rep["orientation_wxyz"])
+    response.power = float(d.get("power_W", 0.0))
+    response.power_available = float(d.get("power_available_W", 0.0))
+    response.k = float(d.get("k", 0.0))
+    hull = d.get("hull", {})
+    response.lift_coefficient = float(hull.get("CL", 0.0))
+    response.drag_coefficient = float(hull.get("CD", 0.0))
+    response.hull_pitch_moment = float(hull.get("pitch_moment_Nm", 0.0))
+    modes = d.get("modes", [])
+    response.mode_names = [str(m["name"]) for m in modes]
+    response.eigenvalues_real = [float(m["eigenvalue"][0]) for m in modes]
+    response.eigenvalues_imag = [float(m["eigenvalue"][1]) for m in modes]
+    if "A" in d:
+        response.state_names = [str(n) for n in d["state_names"]]
+        response.control_names = [str(n) for n in d["control_names"]]
+        response.a = [float(v) for row in d["A"] for v in row]
+        response.b = [float(v) for row in d["B"] for v in row]
+    return response
+
+
 def check_condition_value(name, value, _cfg=None):
     """A reason why ``value`` is not acceptable for condition ``name``, or None."""
     return spec_problem(name, SPECS[name], value)
@@ -157,6 +201,15 @@ class TrimNode:
         node.add_on_set_parameters_callback(self._on_set_parameters)
         node.create_service(Trigger, "~/solve", self._on_solve)
         node.create_service(SetParametersAtomically, "~/solve_condition", self._on_solve_condition)
+        try:
+            from shroudfan_sim_interfaces.srv import Trim
+        except ImportError:  # a ROS install that did not build the interface package
+            node.get_logger().warning(
+                "shroudfan_sim_interfaces is not installed: ~/trim is not served (build it: "
+                "colcon build --base-paths src src/shroudfan_sim/interfaces)"
+            )
+        else:
+            node.create_service(Trim, "~/trim", self._on_trim)
         trim_mod.trim(self.vehicle, trim_mod.TrimCondition(0.0))  # compile before the first call
 
     def _on_set_parameters(self, params):
@@ -170,7 +223,7 @@ class TrimNode:
         return SetParametersResult(successful=True)
 
     def _answer(self, cond):
-        """The JSON text and the feasibility of one (validated) condition."""
+        """The JSON text, the feasibility and the result dict of one (validated) condition."""
         from ..model.params import CONTROL_NAMES
 
         try:
@@ -186,13 +239,23 @@ class TrimNode:
             js.name = list(CONTROL_NAMES)
             js.position = [float(d["controls"][n]) for n in CONTROL_NAMES]
             self.pub_controls.publish(js)
-        return text, bool(d.get("converged"))
+        return text, bool(d.get("converged")), d
 
     def _on_solve(self, request, response):
         cond = {k: self.node.get_parameter(k).value for k in CONDITION}
         cond = {k: (float(v) if SPECS[k].kind is float else v) for k, v in cond.items()}
-        response.message, response.success = self._answer(cond)
+        response.message, response.success, _ = self._answer(cond)
         return response
+
+    def _on_trim(self, request, response):
+        cond = {k: getattr(request, k) for k in CONDITION}
+        cond = {k: (float(v) if SPECS[k].kind is float else bool(v)) for k, v in cond.items()}
+        problems = [r for r in (check_condition_value(k, v) for k, v in cond.items()) if r]
+        if problems:
+            return fill_trim_response(
+                response, {"converged": False, "reason": "; ".join(problems)}
+            )
+        return fill_trim_response(response, self._answer(cond)[2])
 
     def _on_solve_condition(self, request, response):
         from rclpy.parameter import Parameter
@@ -221,7 +284,7 @@ class TrimNode:
                 {"converged": False, "reason": "; ".join(problems), "request": jsonable(cond)}
             )
             return response
-        response.result.reason, response.result.successful = self._answer(cond)
+        response.result.reason, response.result.successful, _ = self._answer(cond)
         return response
 
 
@@ -233,7 +296,7 @@ def main(args=None):
         return started
     node, _ = started
     node.get_logger().info(
-        "trim_node ready: call ~/solve_condition, or set parameters and call ~/solve"
+        "trim_node ready: call ~/trim, ~/solve_condition, or set parameters and call ~/solve"
     )
     return spin_until_shutdown(node)
 
