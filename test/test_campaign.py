@@ -28,6 +28,8 @@ from shroudfan_sim.cli import main as cli
 from shroudfan_sim.scenarios import envelope, landing
 from shroudfan_sim.model.params import ParameterError
 
+from campaign_util import finished_part, start_until_first_part, wait_first_part
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BIN = os.path.dirname(sys.executable)
 ENV = dict(os.environ, PYTHONPATH=ROOT)
@@ -85,43 +87,6 @@ def run_campaign(out, landing_file, *extra, timeout=300):
     )
     assert r.returncode == 0, r.stderr
     return r
-
-
-def _interruptible():
-    """In the child: SIGINT as a terminal gives it (a test run in the background, e.g. under
-    CI or nohup, inherits SIGINT ignored, which would make Ctrl-C a no-op)."""
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
-
-def _finished_part(name):
-    return name.startswith("chunk-") and name.endswith(".parquet")
-
-
-def start_until_first_part(out, landing_file, *extra):
-    """A campaign started in its own session (a terminal's process group), returned once its
-    first part file is written (renamed into place: not its temporary, '.chunk-...'):
-    (process, parts directory)."""
-    p = subprocess.Popen(
-        campaign_cmd(out, landing_file, *extra),
-        env=ENV,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        start_new_session=True,
-        preexec_fn=_interruptible,
-    )
-    return p, wait_first_part(out, lambda: p.poll() is None, "the campaign process")
-
-
-def wait_first_part(out, running, what):
-    """The parts directory of the campaign into ``out``, once its first part file is written
-    (``running()`` must stay true meanwhile)."""
-    parts = out / cmp.PARTS
-    t0 = time.monotonic()
-    while not (parts.is_dir() and any(_finished_part(n) for n in os.listdir(parts))):
-        assert running() and time.monotonic() - t0 < 120, f"{what} ended before its first part"
-        time.sleep(0.02)
-    return parts
 
 
 def rows_of(out):
@@ -468,7 +433,7 @@ def test_worker_killed_mid_campaign_loses_no_row(
     client.start()
     parts = wait_first_part(tmp_path, client.is_alive, "the campaign")
     os.killpg(workers[0].pid, signal.SIGKILL)  # the worker and its nanny, mid-campaign
-    written = [n for n in os.listdir(parts) if _finished_part(n)]
+    written = [n for n in os.listdir(parts) if finished_part(n)]
     assert len(written) < N_CHUNKS
     client.join(timeout=240)
     assert not client.is_alive() and rc == [0], capsys.readouterr().err
@@ -485,14 +450,16 @@ def test_interrupted_campaign_resumes_without_flying_a_chunk_again(
 ):
     # one worker process: the same preload and cancel as any number (two, the
     # embedded test's), one process fewer to start and to stop on the 2-core CI machine
-    p, parts = start_until_first_part(tmp_path, landing_file, "--workers", "1")
+    p, parts = start_until_first_part(
+        campaign_cmd(tmp_path, landing_file, "--workers", "1"), tmp_path
+    )
     os.killpg(p.pid, signal.SIGINT)  # Ctrl-C: to the campaign and its cluster's processes
     out, err = p.communicate(timeout=120)
     assert p.returncode == 130, err
     assert err.rstrip().endswith("shroudfan-sim campaign: interrupted")
     assert "KeyboardInterrupt" not in err, err  # the cluster's workers leave it to us
     names = sorted(os.listdir(parts))
-    assert names and all(_finished_part(n) for n in names)
+    assert names and all(finished_part(n) for n in names)
     assert len(names) < N_CHUNKS  # interrupted, with finished parts only
     assert not (tmp_path / cmp.MERGED).exists()
     before = parts_stat(tmp_path)

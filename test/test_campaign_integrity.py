@@ -30,6 +30,8 @@ from shroudfan_sim.cli import main as cli
 from shroudfan_sim.scenarios import campaign as cmp
 from shroudfan_sim.scenarios import envelope, landing
 
+from campaign_util import start_until_first_part
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 ENV = dict(os.environ, PYTHONPATH=ROOT)
 GRID = ["--sea-states", "3", "--wod-speeds", "5", "--wod-directions", "0", "--seeds", "3"]
@@ -513,32 +515,18 @@ def test_the_embedded_cluster_serves_a_dashboard_only_when_asked(tmp_path):
     assert asked["status"] == 200, asked
 
 
-def _interruptible():
-    signal.signal(signal.SIGINT, signal.SIG_DFL)  # as a terminal gives it
-
-
 @pytest.mark.slow  # starts a Dask cluster
 def test_ctrl_c_stops_a_busy_campaign_within_seconds(tmp_path):
     """Ctrl-C (SIGINT to the process group) while a worker flies a chunk of 30 s landings
     (several seconds of work): the campaign ends within 3 s, the parts so far kept."""
     long_landing = _landing_file(tmp_path, 30.0)
     out = tmp_path / "out"
-    p = subprocess.Popen(
+    p, parts = start_until_first_part(
         [sys.executable, "-m", "shroudfan_sim.cli.main", "campaign", "--sea-states", "3"]
         + ["--wod-speeds", "5", "--wod-directions", "0", "--seeds", "4", "--chunk", "1"]
         + ["--landing", long_landing, "--out", str(out), "--workers", "1", "--no-progress"],
-        env=ENV,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        start_new_session=True,
-        preexec_fn=_interruptible,
+        out,
     )
-    parts = out / cmp.PARTS
-    t0 = time.monotonic()
-    while not (parts.is_dir() and any(n.startswith("chunk-") for n in os.listdir(parts))):
-        assert p.poll() is None and time.monotonic() - t0 < 120, p.communicate()
-        time.sleep(0.02)
     time.sleep(0.5)  # the next chunk under way on the worker
     t1 = time.monotonic()
     os.killpg(p.pid, signal.SIGINT)
