@@ -186,6 +186,7 @@ def _cases():
     c += _numbers(campaign, "--chunk", COUNTS + ("0",))
     c += _numbers(campaign, "--workers", COUNTS + ("0",))
     c += [(campaign, "--config", v) for v in IN_FILES]
+    c += [(campaign, f, "") for f in ("--scheduler", "--dashboard")]  # not the default
     c += [(("campaign",), "--out", v) for v in OUT_DIRS]
     c += [(("envelope", "{missing}"), "--level", v) for v in NUMBERS + ("0", "1.5")]
     return c + _cases_of_the_grid_and_files()

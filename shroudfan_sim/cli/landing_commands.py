@@ -131,6 +131,9 @@ def add_campaign(sub):
 def _cmd_campaign(a):
     from ..scenarios import campaign as cmp
 
+    for flag, address in (("--scheduler", a.scheduler), ("--dashboard", a.dashboard)):
+        if address is not None and not address.strip():  # (not the default: omit the flag)
+            raise CliError(f"{flag}: empty address")
     if a.scheduler is not None and a.workers is not None:
         raise CliError("--workers: the embedded cluster's size; not with --scheduler")
     if a.scheduler is not None and a.dashboard is not None:
