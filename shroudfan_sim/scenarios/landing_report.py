@@ -1,9 +1,23 @@
 """The deck landing's report from the true motion of N vehicles (TouchdownMonitor): touchdown
 time, sink rate and speed along the deck relative to the deck at first contact, position
 error from the spot, tilt and yaw relative to the deck, peak gear load, bounce, rim strike,
-slide and tip on the deck, early contact, ditching; pass or fail against the limits of
-config/landing.yaml with the reasons; its text (report_text) and time histories (HISTORY,
-record_history, history_of, write_history_csv).
+slide and tip on the deck, early contact, ditching, capsize; pass or fail against the limits
+of config/landing.yaml with the reasons, each failure named (``failed``: FAILURES' names, one
+per text of ``failures``); its text (report_text) and time histories (HISTORY,
+record_history, history_of, write_history_csv).  The model-only landing (landing.fly_batch)
+and the ROS one (nodes.deck_landing.Referee) both judge with this one monitor.
+
+What happened is named whenever it happens, touchdown or not: a capsize, a rim strike, a
+ditching, an early contact (any contact point, feet or hull rim, on the deck before the
+final descent), a divergence.  A capsize is the vehicle on the deck (a foot or the rim on
+it) tilted from the deck normal beyond its static rollover angle (rollover_angle: the tilt
+at which the c.g. is over the edge of the feet's polygon, from contact.gear_points of the
+vehicle file: 64.4 deg for the paper vehicle's feet at +-0.46 m, 0.22 m below the c.g.),
+inverted included; beyond it the vehicle does not right itself on its gear.  The landing is
+judged when it capsizes (the monitor is done).  limits.tip (20 deg, config/landing.yaml) is
+the smaller tilt on the deck a landing may not exceed; a capsize is beyond both.  A vehicle
+that turns over in flight (tilt from the deck normal beyond 90 deg, a loss of control) is
+named too ("inverted"), whether or not it rights itself before it comes down.
 
 The sink-rate and the load limits are two criteria, each from its own requirement:
 limits.sink_rate of config/landing.yaml (1.98 m/s) is the contact velocity of the limit drop
@@ -50,6 +64,45 @@ def gear_limit_load(vehicle, sink_rate, lift=2.0 / 3.0, dt=1e-4):
     return peak
 
 
+# the names of the failures (the report's ``failed``), in the order they are listed
+FAILURES = (
+    "diverged",
+    "ditched",
+    "capsized",
+    "inverted",
+    "rim_strike",
+    "early_contact",
+    "no_touchdown",
+    "sink_rate",
+    "lateral_speed",
+    "position_error",
+    "attitude",
+    "bounce",
+    "slide",
+    "tip",
+    "gear_load",
+)
+
+
+def rollover_angle(values):
+    """The vehicle's static rollover angle (rad) on a flat deck: the smallest tilt at which
+    its c.g. is over an edge of the feet's polygon (contact.gear_points, body FRD from the
+    c.g.: the distance from the c.g.'s projection to the nearest edge over the c.g.'s height
+    above the feet's plane)."""
+    g = np.asarray(values["contact.gear_points"], dtype=float)
+    xy = g[:, :2]
+    centre = xy.mean(axis=0)
+    order = np.argsort(np.arctan2(xy[:, 1] - centre[1], xy[:, 0] - centre[0]))
+    poly = xy[order]
+    dist = math.inf
+    for a, b in zip(poly, np.roll(poly, -1, axis=0)):
+        e = b - a
+        # distance of the c.g.'s projection (the body origin) from the edge's line
+        dist = min(dist, abs(e[0] * (0.0 - a[1]) - e[1] * (0.0 - a[0])) / float(np.hypot(*e)))
+    height = float(np.mean(g[:, 2]))  # the feet's plane below the c.g. (FRD z down)
+    return math.atan2(dist, height)
+
+
 class TouchdownMonitor:
     """The landing figures of N vehicles, accumulated step by step from the true motion."""
 
@@ -68,9 +121,13 @@ class TouchdownMonitor:
         "rim_strike",
         "slide_m",
         "max_tilt_on_deck_deg",
+        "max_tilt_in_contact_deg",
         "forced",
         "early_contact",
         "ditched",
+        "capsized",
+        "inverted",
+        "max_tilt_deg",
         "diverged",
     )
 
@@ -103,6 +160,12 @@ class TouchdownMonitor:
         self.done = np.zeros(n, dtype=bool)
         self.early = np.zeros(n, dtype=bool)  # first contact before the final descent
         self.ditched = np.zeros(n, dtype=bool)  # down in the sea beyond the deck's edges
+        self.contact = np.zeros(n, dtype=bool)  # any contact point (feet or rim) on the deck
+        self.capsized = np.zeros(n, dtype=bool)  # on the deck beyond the rollover angle
+        self.rollover = rollover_angle(vehicle.params.values)  # rad
+        self.max_tilt_contact = np.zeros(n)  # largest tilt with a contact point on the deck
+        self.max_tilt_all = np.zeros(n)  # largest tilt from the deck normal, flying or not
+        self.t_inverted = np.full(n, np.nan)  # when it first turned over (tilt beyond 90 deg)
 
     def relative(self, X, spot_pos, spot_vel, omega, deck_C):
         """Per vehicle: c.g. position in the deck frame, velocity relative to the deck point
@@ -134,6 +197,12 @@ class TouchdownMonitor:
         (r_d, v_d, Crel, gear_h, rim_h) of those rows."""
         r_d, v_d, Crel, gear_h, rim_h = self.relative(X, spot_pos, spot_vel, omega, deck_C)
         live = active & ~self.done[rows]
+        tilt = tilt_from_dcm(Crel)
+        if np.any(live):
+            i = rows[live]
+            self.max_tilt_all[i] = np.maximum(self.max_tilt_all[i], tilt[live])
+            turned = live & (tilt > 0.5 * math.pi) & ~np.isfinite(self.t_inverted[rows])
+            self.t_inverted[rows[turned]] = t
         sea = live & ~over & (-X[:, STATE.I.position_d] < 0.5)
         if np.any(sea):
             self.ditched[rows[sea]] = True
@@ -142,8 +211,18 @@ class TouchdownMonitor:
         live &= over
         if not np.any(live):
             return r_d, v_d, Crel, gear_h, rim_h
-        tilt = tilt_from_dcm(Crel)
         self.rim_strike[rows[live & (rim_h <= 0.0)]] = True
+        # the first contact of any point (feet or rim) before the final descent is early
+        touching = live & ((gear_h <= 0.0) | (rim_h <= 0.0))
+        first = touching & ~self.contact[rows]
+        self.early[rows[first & (phase < Phase.touchdown)]] = True
+        self.contact[rows[touching]] = True
+        if np.any(touching):
+            i = rows[touching]
+            self.max_tilt_contact[i] = np.maximum(self.max_tilt_contact[i], tilt[touching])
+            over_ = touching & (tilt > self.rollover)
+            self.capsized[rows[over_]] = True
+            self.done[rows[over_]] = True  # judged: nothing after a capsize rights it
         new = live & ~self.touch[rows] & (gear_h <= 0.0)
         if np.any(new):
             i = rows[new]
@@ -154,7 +233,6 @@ class TouchdownMonitor:
             self.pos_err[i] = np.hypot(r_d[new, 0], r_d[new, 1])
             self.tilt[i] = tilt[new]
             self.yaw_err[i] = np.arctan2(Crel[new, 1, 0], Crel[new, 0, 0])
-            self.early[i] = phase[new] < Phase.touchdown
         on = live & self.touch[rows]
         if np.any(on):
             i = rows[on]
@@ -210,43 +288,78 @@ class TouchdownMonitor:
             "rim_strike": bool(self.rim_strike[i]),
             "slide_m": float(self.slide[i]),
             "max_tilt_on_deck_deg": math.degrees(self.max_tilt[i]),
+            "max_tilt_in_contact_deg": math.degrees(self.max_tilt_contact[i]),
             "forced": bool(forced),
             "early_contact": bool(self.early[i]),
             "ditched": bool(self.ditched[i]),
+            "capsized": bool(self.capsized[i]),
+            "inverted": bool(np.isfinite(self.t_inverted[i])),
+            "max_tilt_deg": math.degrees(self.max_tilt_all[i]),
             "diverged": bool(self.diverged[i]),
         }
-        fails = []
+        fails = []  # (name, text)
         if self.diverged[i]:
-            fails.append("the simulation diverged")
+            fails.append(("diverged", "the simulation diverged"))
         if self.ditched[i]:
-            fails.append("the vehicle came down in the sea beyond the flight deck")
-        elif not self.touch[i]:
-            fails.append("no touchdown within the scenario time")
+            fails.append(("ditched", "the vehicle came down in the sea beyond the flight deck"))
+        if self.capsized[i]:
+            fails.append((
+                "capsized",
+                f"the vehicle capsized on the deck: tilted {fig['max_tilt_in_contact_deg']:.0f} "
+                f"deg from the deck normal, beyond its rollover angle "
+                f"{math.degrees(self.rollover):.1f} deg",
+            ))
+        if np.isfinite(self.t_inverted[i]) and not self.capsized[i]:
+            fails.append((
+                "inverted",
+                f"the vehicle turned over in flight at {self.t_inverted[i]:.2f} s (tilt "
+                f"{fig['max_tilt_deg']:.0f} deg from the deck normal)",
+            ))
+        if self.rim_strike[i]:
+            fails.append(("rim_strike", "the hull rim struck the deck"))
+        if self.early[i]:
+            fails.append((
+                "early_contact", "the deck was struck before the final descent (deck motion)"
+            ))
+        if not self.touch[i]:
+            if not self.ditched[i]:
+                fails.append(("no_touchdown", "no touchdown within the scenario time"))
         else:
-            if self.early[i]:
-                fails.append("the deck was struck before the final descent (deck motion)")
-            for key, lim, what, scale, unit in (
-                ("sink_rate_mps", "limits.sink_rate", "relative sink rate", 1.0, "m/s"),
-                ("lateral_speed_mps", "limits.lateral_speed", "speed along the deck", 1.0, "m/s"),
-                ("position_error_m", "limits.position_error", "position error", 1.0, "m"),
-                ("tilt_deg", "limits.attitude", "tilt relative to the deck", 180 / math.pi, "deg"),
-                ("bounce_height_m", "limits.bounce_height", "bounce", 1.0, "m"),
-                ("slide_m", "limits.slide", "slide on the deck", 1.0, "m"),
-                ("max_tilt_on_deck_deg", "limits.tip", "tilt on the deck", 180 / math.pi, "deg"),
+            for name, key, lim, what, scale, unit in (
+                ("sink_rate", "sink_rate_mps", "limits.sink_rate", "relative sink rate", 1.0,
+                 "m/s"),
+                ("lateral_speed", "lateral_speed_mps", "limits.lateral_speed",
+                 "speed along the deck", 1.0, "m/s"),
+                ("position_error", "position_error_m", "limits.position_error",
+                 "position error", 1.0, "m"),
+                ("attitude", "tilt_deg", "limits.attitude", "tilt relative to the deck",
+                 180 / math.pi, "deg"),
+                ("bounce", "bounce_height_m", "limits.bounce_height", "bounce", 1.0, "m"),
+                ("slide", "slide_m", "limits.slide", "slide on the deck", 1.0, "m"),
+                ("tip", "max_tilt_on_deck_deg", "limits.tip", "tilt on the deck", 180 / math.pi,
+                 "deg"),
             ):
                 val, L = fig[key], c[lim] * scale
                 if not val <= L:
-                    fails.append(f"{what} {val:.3g} {unit} beyond the limit {L:.3g} {unit}")
+                    fails.append(
+                        (name, f"{what} {val:.3g} {unit} beyond the limit {L:.3g} {unit}")
+                    )
             if not fig["peak_gear_load_N"] <= self.load_limit:
-                fails.append(
+                fails.append((
+                    "gear_load",
                     f"peak gear load {fig['peak_load_factor']:.3g} W beyond the gear's limit "
-                    f"load {self.load_factor:.3g} W"
-                )
-            if self.rim_strike[i]:
-                fails.append("the hull rim struck the deck")
+                    f"load {self.load_factor:.3g} W",
+                ))
         limits = {k.split(".", 1)[1]: float(v) for k, v in c.items() if k.startswith("limits.")}
         limits["peak_load_factor"] = self.load_factor
-        return {"figures": fig, "limits": limits, "passed": not fails, "failures": fails}
+        limits["rollover_angle"] = self.rollover
+        return {
+            "figures": fig,
+            "limits": limits,
+            "passed": not fails,
+            "failures": [text for _, text in fails],
+            "failed": [name for name, _ in fails],
+        }
 
 
 HISTORY = (
