@@ -100,6 +100,9 @@ def test_sim_node_bag_every_message_decodes(tmp_path, storage, ns):
     assert "ros_distro: jazzy" in meta
 
 
+# kills and full disks: test_recording_faults.py
+
+
 def test_record_command_every_message_decodes(tmp_path):
     dom = domain_id(310)
     proc = run_sim(
@@ -122,53 +125,6 @@ def test_record_command_every_message_decodes(tmp_path):
     t = np.array([stamp(m) for m in inflow])
     assert len(inflow) > 50 and np.all(np.diff(t) > 0.005), (len(inflow), np.diff(t).min())
     assert "ros_distro: jazzy" in meta
-
-
-# --- a killed recording keeps all but the last moments -----------------------
-@pytest.mark.parametrize("storage", ["sqlite3", "mcap"])
-def test_sigkilled_recordings_are_readable(tmp_path, storage):
-    dom = domain_id(320 + len(storage))
-    bag = tmp_path / "killed"
-    rec = tmp_path / "killed_rec"
-    proc = run_sim(
-        dom,
-        [
-            ("real_time_factor", 1.0),
-            ("record_bag", str(bag)),
-            ("record_storage", storage),
-            ("initial.h_over_r", 4.0),
-            ("command_timeout", 0.0),
-        ],
-    )
-    recp = None
-    try:
-        assert wait_for_odom(dom, n=5)
-        recp = start_cli(dom, "record", "--out", rec, "--duration", 60, "--storage", storage)
-        t0 = time.monotonic()
-        while time.monotonic() - t0 < 60 and "message_count: 0" in _meta(rec):
-            time.sleep(0.1)  # the recorder hears its first messages
-        time.sleep(4.0)
-    finally:
-        if recp is not None:
-            recp.kill()
-            recp.wait()
-        proc.kill()
-        proc.wait()
-    for path in (bag, rec):
-        got, meta = read_bag(path)  # no recover step
-        stamps = [stamp(m) for m in got["/odom"]]
-        assert stamps and stamps[-1] - stamps[0] >= 3.0, (
-            path,
-            len(stamps),
-        )  # all but the last second
-        assert all(b > a for a, b in zip(stamps, stamps[1:]))
-
-
-def _meta(bag):
-    try:
-        return open(os.path.join(bag, "metadata.yaml")).read()
-    except OSError:
-        return "message_count: 0"
 
 
 def test_recorder_sigterm_and_sigint_exit_cleanly(tmp_path):

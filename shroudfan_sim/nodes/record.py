@@ -150,6 +150,10 @@ def record(
     if own:
         rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
         node = rclpy.create_node("shroudfan_recorder")
+    from rclpy.executors import SingleThreadedExecutor
+
+    ex = SingleThreadedExecutor(context=node.context)
+    ex.add_node(node)
     subs = _Topics(node, bag, namespace, topics, log)
     try:
         t0 = time.monotonic()
@@ -164,12 +168,14 @@ def record(
                 subs.discover()
                 next_discovery = time.monotonic() + DISCOVERY_PERIOD
                 subs.check_silence()
-            rclpy.spin_once(node, timeout_sec=0.05)
+            ex.spin_once(timeout_sec=0.05)
     except KeyboardInterrupt:
         pass
     finally:
         bag.close()
         subs.close()
+        ex.remove_node(node)
+        ex.shutdown()
         if own:
             node.destroy_node()
             rclpy.try_shutdown()

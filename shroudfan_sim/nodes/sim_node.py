@@ -114,6 +114,10 @@ def inflow_values(row):
     values = [float(v) for v in row]
     values[_K] = min(values[_K], K_MAX)
     return values
+
+
+POSE = "geometry_msgs/msg/PoseStamped"
+TWIST = "geometry_msgs/msg/TwistStamped"
 WRENCH_TOPICS = (
     ("total", "wrench", "total"),
     ("hull", "wrench/hull", "hull"),
@@ -170,14 +174,18 @@ class SimNode:
         self.pub_clock = node.create_publisher(Clock, "/clock", q) if g["publish_clock"] else None
         # taken serialised: a message is measured before rclpy builds Python lists from it,
         # so a huge one costs nothing (see _on_controls_raw)
+        # the inputs are recorded as they arrive, stamped with the sim time of their arrival
+        rec = self._recorded
         self.subs = {
             "controls": node.create_subscription(
-                JointState, "controls", self._on_controls_raw, q, raw=True
+                JointState, "controls", rec("controls", self._on_controls_raw), q, raw=True
             ),
-            "deck_pose": node.create_subscription(PoseStamped, "deck_pose", self._on_deck, q),
+            "deck_pose": node.create_subscription(
+                PoseStamped, "deck_pose", rec("deck_pose", self._on_deck), q
+            ),
             # wind: an external override at the vehicle (TwistStamped, linear = m/s in odom,
             # ENU), and the wind applied, published at the publish rate
-            "wind": node.create_subscription(TwistStamped, "wind", self._on_wind, q),
+            "wind": node.create_subscription(TwistStamped, "wind", rec("wind", self._on_wind), q),
         }
         self._JointState = JointState
         self.pub_wind = node.create_publisher(TwistStamped, "wind/applied", q)
@@ -295,6 +303,25 @@ class SimNode:
             self.core.count(counter)
         self._warn(key, text)
 
+    def _recorded(self, topic, callback):
+        """An input subscription's callback that writes the input into the bag first (raw
+        controls no larger than MAX_CONTROLS_BYTES: the refused ones are counted, not kept)."""
+        if self.recorder is None:
+            return callback
+        from rclpy.serialization import serialize_message
+
+        name = self.node.resolve_topic_name(topic)
+        msgtype = {"controls": "sensor_msgs/msg/JointState", "deck_pose": POSE, "wind": TWIST}
+
+        def cb(msg):
+            sec, nsec = self._stamp()
+            data = msg if isinstance(msg, bytes) else serialize_message(msg)
+            if len(data) <= MAX_CONTROLS_BYTES or topic != "controls":
+                self.recorder.write_raw(name, msgtype[topic], data, sec * 1000000000 + nsec)
+            callback(msg)
+
+        return cb
+
     def _on_controls_raw(self, data):
         """A serialised controls message: refused unread beyond MAX_CONTROLS_BYTES (far more
         than the four joints need), else deserialised and applied."""
@@ -355,8 +382,8 @@ class SimNode:
         """After an input: in lockstep the input that completes the answers to the state steps
         the simulation at once, here in the callback's thread, when the pace allows (a hand-over
         to the main loop cost a thread switch per period: 2 ms of 10); else the main loop is
-        woken to look.  Not while recording: a bag's storage (sqlite3) is the main thread's."""
-        if self.cfg["lockstep"] and self.recorder is None:
+        woken to look (recording too: io.recorder.BagRecorder takes messages from any thread)."""
+        if self.cfg["lockstep"]:
             with self.lock:
                 if self.core.gate.ready() and self._due() <= 0.0:
                     self._advance()
