@@ -52,11 +52,21 @@ def _nodes(context):
         )
     ]
     referee = nodes[-1]  # the launch ends when the referee has judged the landing
-    return nodes + [
-        RegisterEventHandler(
-            OnProcessExit(target_action=referee, on_exit=[EmitEvent(event=Shutdown())])
+    return nodes + [RegisterEventHandler(OnProcessExit(target_action=referee, on_exit=_judged))]
+
+
+def _judged(event, context):
+    """The referee's exit ends the launch: 0 (the landing passed) a shutdown; any other
+    code (1: failed, 2: refused its parameters) an error raised, the one way launch's
+    LaunchService.run (launch 3.4, jazzy) returns non-zero, so `ros2 launch` exits 1 (its
+    log names the referee's code)."""
+    if event.returncode != 0:
+        raise RuntimeError(
+            f"landing_referee exited with code {event.returncode}: the landing failed "
+            "(its report above)" if event.returncode == 1 else
+            f"landing_referee exited with code {event.returncode}"
         )
-    ]
+    return [EmitEvent(event=Shutdown(reason="landing_referee: the landing passed"))]
 
 
 def generate_launch_description():

@@ -115,3 +115,48 @@ def test_the_model_only_flip_case_is_named_and_fails():
     assert {"inverted", "rim_strike", "early_contact"} <= set(rep["failed"]), rep["failures"]
     assert "capsized" not in rep["failed"]  # it came down on its feet
     assert rep["figures"]["inverted"] and rep["figures"]["max_tilt_deg"] > 120.0
+
+
+# the spread of the two paths' sampling: the ROS referee judges sim_node's odom at 100 Hz,
+# the model-only monitor every 400 Hz step near the deck, so an event (first contact, the
+# turn past 90 deg) is seen up to one odom period (10 ms) apart; the motion itself is the
+# same model (the histories within 0.1 m before the slam)
+EVENT_SPREAD = 0.011  # s
+
+
+@pytest.mark.ros
+def test_the_ros_and_model_only_landings_agree_on_the_flip_case(tmp_path):
+    """`shroudfan-sim ros --scenario deck-landing` of FLIP: the launcher exits 1 and the
+    referee names the same failures as the model-only landing (before: the ROS report had
+    no early contact, its referee judging each state with the phase that had already seen
+    its contact), the touchdown and the turn over at the same times within EVENT_SPREAD,
+    the histories on one time base (the model-only history was labelled one control step
+    early: the state of t + 10 ms at t)."""
+    import csv
+    import json
+
+    from rosutil import cli_cmd, domain_id, run
+
+    out = tmp_path / "ros"
+    cmd = cli_cmd("ros", "--scenario", "deck-landing", "--sea-state", 5)
+    cmd += ["--wind-over-deck", "30,0", "--real-time-factor", "0", "--duration", "11"]
+    r = run([*cmd, "--out", str(out)], domain_id(731), 300)
+    assert r.returncode == 1, r.stdout + r.stderr
+    ros = json.loads((out / "landing_report.json").read_text())
+    flown = landing.fly(FLIP, record=True)
+    model = flown.report
+    assert set(ros["failed"]) == set(model["failed"]), (ros["failures"], model["failures"])
+    assert {"inverted", "rim_strike", "early_contact"} <= set(ros["failed"])
+    fr, fm = ros["figures"], model["figures"]
+    for key in ("touchdown_time_s", "inverted_time_s"):
+        assert fr[key] == pytest.approx(fm[key], abs=EVENT_SPREAD), key
+    assert fr["position_error_m"] == pytest.approx(fm["position_error_m"], abs=0.1)
+    assert fr["tilt_deg"] == pytest.approx(fm["tilt_deg"], abs=2.0)
+    assert "the vehicle turned over in flight" in r.stdout
+    with open(out / "landing_ros.csv", encoding="utf-8") as f:
+        rows = list(csv.DictReader(f))
+    t = np.array([float(x["t"]) for x in rows])
+    h = np.array([float(x["height_m"]) for x in rows])
+    hm = flown.history
+    before = t < fm["touchdown_time_s"] - 0.05
+    np.testing.assert_allclose(h[before], np.interp(t[before], hm["t"], hm["height_m"]), atol=0.1)

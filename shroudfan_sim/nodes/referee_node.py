@@ -97,13 +97,17 @@ class RefereeNode:
         self.x, self.t = odom_to_state(odom), t_ns / NS
         if got["wrench/contact"] is not None:
             self.ref.on_contact(got["wrench/contact"], self.x)
+        # the state of t is judged with the phase flown into it, the autopilot's answer to the
+        # state before (as the model-only landing's monitor, which judges a control step's
+        # states with the phase commanded at its start): the answer to t has already seen
+        # t's contact (an early contact was judged as in the touchdown phase so)
+        self.done = self.ref.update(self.t, self.x) or self.done
         if got["landing/phase"] is not None:
             phase, name, forced, collective = phase_of_message(got["landing/phase"])
             self.forced = self.forced or forced
             self.phase = name
             self.ref.phase[0] = phase
             self.ref.collective = collective
-        self.done = self.ref.update(self.t, self.x) or self.done
         return None
 
     def finished(self, duration):

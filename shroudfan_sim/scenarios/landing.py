@@ -433,8 +433,11 @@ def fly_batch(cases, vehicle=None, config=None, record=False, progress=None):
         if record:
             for full, part in zip(last, res):
                 full[a] = part
+            # the state reached at the step's end, times[k + 1], with the phase flown into it
+            # (the ROS referee's pairing: the state of t with the phase answering t - dt)
             record_history(
-                hist, t, *last, ap.phase, U[:, CONTROLS.I.collective], OUTS[:, cnf], spot_pos
+                hist, times[k + 1], *last, ap.phase, U[:, CONTROLS.I.collective], OUTS[:, cnf],
+                spot_pos,
             )
         active &= ~mon.done
         fin = a[~active[a]]

@@ -127,6 +127,7 @@ class TouchdownMonitor:
         "ditched",
         "capsized",
         "inverted",
+        "inverted_time_s",
         "max_tilt_deg",
         "diverged",
     )
@@ -294,6 +295,7 @@ class TouchdownMonitor:
             "ditched": bool(self.ditched[i]),
             "capsized": bool(self.capsized[i]),
             "inverted": bool(np.isfinite(self.t_inverted[i])),
+            "inverted_time_s": float(self.t_inverted[i]),
             "max_tilt_deg": math.degrees(self.max_tilt_all[i]),
             "diverged": bool(self.diverged[i]),
         }
