@@ -1,6 +1,6 @@
 """ros2 launch shroudfan_sim deck_landing.launch.py [sea_state:=4] [wod_speed:=15.0]
 [wod_direction:=30.0] [seed:=0] [real_time_factor:=1.0] [out_dir:=] [lockstep:=true]
-[vehicle_config:=]
+[vehicle_config:=] [duration:=0.0] [start_aft:= start_right:= start_up:=]
 
 The deck-landing scenario: ship_node (a frigate at 10 kn in the sea state, its deck_pose and
 the wind at the vehicle with the hangar air-wake), sim_node (starting 20 m astern of the
@@ -13,7 +13,11 @@ lockstep (the same landing however busy the machine; real_time_factor is a ceili
 lockstep:=false runs them free at the real-time factor (hardware in the loop: the outcome
 then depends on the machine's load).  vehicle_config: the vehicle YAML of every node that
 builds a Vehicle (sim_node, autopilot_node, landing_referee; empty: the paper vehicle,
-config/vehicle.yaml; a bare name such as vehicle_measured.yaml is looked up in config/)."""
+config/vehicle.yaml; a bare name such as vehicle_measured.yaml is looked up in config/).
+start_aft/start_right/start_up: the start in m from the spot (empty: config/landing.yaml's
+20 m astern, 6 m up); duration: s of sim time the referee judges at most (0: the
+scenario's).  The launch exits 1 when the landing fails (the referee's exit code 1: an
+error raised in the exit handler, the way launch 3.4 returns non-zero), 0 when it passes."""
 
 import os
 
@@ -24,6 +28,7 @@ from launch.event_handlers import OnProcessExit
 from launch.events import Shutdown
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
+from shroudfan_sim.nodes.deck_landing import start_argument_specs
 
 
 def _nodes(context):
@@ -38,6 +43,9 @@ def _nodes(context):
         wod_speed=float(arg("wod_speed")),
         wod_direction=float(arg("wod_direction")),
         seed=int(arg("seed")),
+        start_offset=dl.start_offset_argument(
+            arg("start_aft"), arg("start_right"), arg("start_up")
+        ),
     )
     sim_yaml = os.path.join(get_package_share_directory("shroudfan_sim"), "config", "sim.yaml")
     nodes = [
@@ -49,6 +57,7 @@ def _nodes(context):
             sim_yaml,
             lockstep=arg("lockstep").lower() in ("true", "1", "yes"),
             vehicle_config=arg("vehicle_config"),
+            duration=float(arg("duration") or 0.0),
         )
     ]
     referee = nodes[-1]  # the launch ends when the referee has judged the landing
@@ -78,6 +87,14 @@ def generate_launch_description():
             DeclareLaunchArgument("seed", default_value="0"),
             DeclareLaunchArgument("real_time_factor", default_value="1.0"),
             DeclareLaunchArgument("out_dir", default_value=""),
+            DeclareLaunchArgument(
+                "duration", default_value="0.0",
+                description="s of sim time the referee judges at most (0: the scenario's 60 s)",
+            ),
+            *[
+                DeclareLaunchArgument(n, default_value=d, description=t)
+                for n, d, t in start_argument_specs()
+            ],
             DeclareLaunchArgument("lockstep", default_value="true"),
             DeclareLaunchArgument(
                 "vehicle_config",

@@ -160,3 +160,36 @@ def test_the_ros_and_model_only_landings_agree_on_the_flip_case(tmp_path):
     hm = flown.history
     before = t < fm["touchdown_time_s"] - 0.05
     np.testing.assert_allclose(h[before], np.interp(t[before], hm["t"], hm["height_m"]), atol=0.1)
+
+
+def test_a_failed_landing_makes_ros2_launch_exit_non_zero():
+    """deck_landing.launch.py's handler of the referee's exit: launch 3.4 (jazzy) returns
+    non-zero from LaunchService.run only for an exception raised while it runs, so a
+    failed landing (the referee's exit code 1) raises; a passed one (0) shuts the launch
+    down.  (Needs the launch and launch_ros packages; the whole `ros2 launch` was run
+    with the jazzy sources: exit code 1 after the referee's FAIL.)"""
+    import importlib.util
+    import os
+
+    pytest.importorskip("launch.actions")
+    pytest.importorskip("launch_ros.actions")
+    from launch.actions import EmitEvent
+    from launch.events.process import ProcessExited
+
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    spec = importlib.util.spec_from_file_location(
+        "deck_landing_launch", os.path.join(root, "launch", "deck_landing.launch.py")
+    )
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+
+    def exited(code):
+        return ProcessExited(
+            action=None, name="landing_referee", cmd=["landing_referee"], cwd=None, env=None,
+            pid=1, returncode=code,
+        )
+
+    with pytest.raises(RuntimeError, match="exited with code 1: the landing failed"):
+        mod._judged(exited(1), None)
+    (shutdown,) = mod._judged(exited(0), None)
+    assert isinstance(shutdown, EmitEvent)

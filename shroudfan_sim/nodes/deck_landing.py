@@ -66,13 +66,9 @@ def node_parameter_values(
     outcome then depends on the machine's load).  ``vehicle_config`` (the file the scenario's
     vehicle was loaded from; empty: config/vehicle.yaml) goes to every node that builds a
     Vehicle: sim_node, autopilot_node and landing_referee."""
-    c, ship, wind, st = sc.case, sc.ship, sc.wind, sc.start
-    enu_heading = float(frames.enu_yaw_from_ned_heading(ship.heading))
+    c, wind = sc.case, sc.wind
     wind_from = frames.enu_yaw_from_ned_heading(wind.mean.direction_from)
     wind_from = float((wind_from + math.pi) % (2 * math.pi) - math.pi)
-    deck_up = float(-st.spot_mean_ned[2])
-    deck = FlightDeck.of_ship(ship, landing.SEA_HEIGHT)
-    height = float(-st.position_ned[2]) - deck_up
     # ship_node publishes the wind at the vehicle (and takes part with it) when it has one
     wind_on = float(wind.mean.speed_ref) > 0.0 or c.turbulence != "none"
     rate = float(sim_defaults()["rate_hz"])  # sim_node's integration rate (its samples' grid)
@@ -82,37 +78,24 @@ def node_parameter_values(
         "landing.wod_direction": float(c.wod_direction),
         "landing.seed": int(c.seed),
     }
+    if c.start_offset is not None:  # (else each node's: approach.start_offset)
+        case.update(
+            {f"landing.start_{k}": float(v) for k, v in zip(START_KEYS, c.start_offset)}
+        )
     # (none when empty: each node's default is the packaged file)
     vehicle = {"vehicle_config": str(vehicle_config)} if vehicle_config else {}
     return {
         "ship_node": {
-            "sea_state": int(c.sea_state),
-            "speed": float(ship.speed),
-            "heading": enu_heading,
-            "wave_from_relative": math.radians(float(sc.cfg["ship.wave_from_relative"])),
-            "seed": int(c.seed),
+            **ship_parameters(sc, lockstep),
             "wind.speed": float(wind.mean.speed_ref),
             "wind.direction_from": wind_from,
             "wind.turbulence": c.turbulence,
             "wind.airwake": c.airwake == "builtin",
             "wind.seed": int(c.seed),
-            "lockstep": bool(lockstep),
         },
         "sim_node": {
             "real_time_factor": float(real_time_factor),
-            "initial.mode": "air",
-            "initial.x": float(st.position_ned[1]),
-            "initial.y": float(st.position_ned[0]),
-            "initial.heading": enu_heading,
-            "initial.speed": float(np.linalg.norm(st.ship_velocity)),
-            "initial.h_over_r": height / st.R,
-            "initial.deck_height": deck_up,
-            # the flight deck's edges (landing.fly_batch's: aft edge, sides; no forward edge,
-            # the hangar's face is not one) and the sea beyond them
-            "deck.aft_length": deck.aft,
-            "deck.fore_length": 0.0,
-            "deck.half_width": deck.half_width,
-            "deck.beyond_height": deck.sea_height,
+            **start_parameters(sc),
             "wind.speed": float(wind.mean.speed_ref),
             "wind.direction_from": wind_from,
             "wind.turbulence": "none",
@@ -133,6 +116,91 @@ def node_parameter_values(
             **vehicle,
         },
         "landing_referee": {**case, "lockstep": bool(lockstep), **vehicle},
+    }
+
+
+START_KEYS = ("aft", "right", "up")  # landing.start_*: LandingCase.start_offset's (m)
+
+
+def start_argument_specs(up=""):
+    """The launch files' start arguments, (name, default, description) each: start_aft,
+    start_right, start_up, the start in m from the landing spot (LandingCase.start_offset);
+    empty: approach.start_offset of config/landing.yaml (``up``: start_up's default)."""
+    what = {"aft": "aft of", "right": "to starboard of", "up": "above"}
+    return [
+        (
+            f"start_{k}",
+            up if k == "up" else "",
+            f"m {what[k]} the landing spot at the start (empty: approach.start_offset of "
+            "config/landing.yaml; start_up 0: resting on the spot)",
+        )
+        for k in START_KEYS
+    ]
+
+
+def start_offset_argument(aft, right, up, cfg=None):
+    """LandingCase.start_offset of the launch files' start arguments (strings; empty ones
+    are config/landing.yaml's approach.start_offset); None when all are empty; a
+    ValueError naming the argument that is not a finite number."""
+    given = {"aft": aft, "right": right, "up": up}
+    if not any(str(v).strip() for v in given.values()):
+        return None
+    default = landing.load_config(cfg)["approach.start_offset"]
+    off = []
+    for (k, v), d in zip(given.items(), default):
+        try:
+            x = float(v) if str(v).strip() else float(d)
+        except ValueError:
+            raise ValueError(f"start_{k} must be a number (m), got {v!r}") from None
+        if not math.isfinite(x):
+            raise ValueError(f"start_{k} must be finite, got {v!r}")
+        off.append(x)
+    if off[2] < 0.0:
+        raise ValueError(f"start_up must be >= 0 m (0: on the spot), got {up!r}")
+    return tuple(off)
+
+
+def start_parameters(sc: Scenario) -> dict:
+    """sim_node's start on the scenario's ship (the deck-landing scenario's rule,
+    landing.start_of: ``start_offset`` (aft, right, up) m from the landing spot, moving with
+    the ship, trimmed there in the air) and the flight deck's edges (landing.fly_batch's:
+    the aft edge and the sides from config/ship.yaml; no forward edge, the hangar's face is
+    not one) with the sea beyond them.  Up 0 is a start resting on the spot (initial.mode
+    deck: sim_node gives the vehicle the deck's velocity at its first pose).  What the
+    deck-landing nodes and launch/sim.launch.py ship:=true give sim_node."""
+    st = sc.start
+    deck_up = float(-st.spot_mean_ned[2])
+    deck = FlightDeck.of_ship(sc.ship, landing.SEA_HEIGHT)
+    height = float(-st.position_ned[2]) - deck_up
+    on_deck = height <= 0.0
+    return {
+        "initial.mode": "deck" if on_deck else "air",
+        "initial.x": float(st.position_ned[1]),
+        "initial.y": float(st.position_ned[0]),
+        "initial.heading": float(frames.enu_yaw_from_ned_heading(sc.ship.heading)),
+        "initial.speed": 0.0 if on_deck else float(np.linalg.norm(st.ship_velocity)),
+        # (unused on the deck; sim_node's default there)
+        "initial.h_over_r": 5.4545 if on_deck else height / st.R,
+        "initial.deck_height": deck_up,
+        "deck.aft_length": deck.aft,
+        "deck.fore_length": 0.0,
+        "deck.half_width": deck.half_width,
+        "deck.beyond_height": deck.sea_height,
+    }
+
+
+def ship_parameters(sc: Scenario, lockstep=True) -> dict:
+    """ship_node's parameters of the scenario's ship (its sea, speed, heading, waves, seed)
+    without the wind: what launch/sim.launch.py ship:=true starts it with, so that the ship
+    sim_node starts on is the one ship_node moves."""
+    c, ship = sc.case, sc.ship
+    return {
+        "sea_state": int(c.sea_state),
+        "speed": float(ship.speed),
+        "heading": float(frames.enu_yaw_from_ned_heading(ship.heading)),
+        "wave_from_relative": math.radians(float(sc.cfg["ship.wave_from_relative"])),
+        "seed": int(c.seed),
+        "lockstep": bool(lockstep),
     }
 
 
@@ -161,10 +229,12 @@ def launch_nodes(
     sim_yaml="",
     lockstep=True,
     vehicle_config="",
+    duration=0.0,
 ):
     """What launch/deck_landing.launch.py starts: a list of {executable, name, parameters}
     (parameters as launch_ros takes them: a parameter file's path, then a dict), the
-    referee last (the launch ends when it exits); the vehicle of ``vehicle_config`` (empty:
+    referee last (the launch ends when it exits, after ``duration`` s of sim time at the
+    latest; 0: the scenario's); the vehicle of ``vehicle_config`` (empty:
     config/vehicle.yaml; a ValueError of one line naming a file that cannot be used)."""
     from .common import load_vehicle
 
@@ -177,7 +247,13 @@ def launch_nodes(
         {"executable": "autopilot_node", "parameters": [values["autopilot_node"]]},
         {
             "executable": "landing_referee",
-            "parameters": [{**values["landing_referee"], "out_dir": str(out_dir)}],
+            "parameters": [
+                {
+                    **values["landing_referee"],
+                    "out_dir": str(out_dir),
+                    "duration": float(duration),
+                }
+            ],
         },
     ]
 
@@ -406,18 +482,24 @@ def declare_vehicle(node):
 
 
 def declare_case(node):
-    """The landing.* parameters (sea_state, wod_speed, wod_direction, seed) -> LandingCase."""
+    """The landing.* parameters (sea_state, wod_speed, wod_direction, seed; start_aft,
+    start_right, start_up: the start offset from the spot, m, all nan for
+    approach.start_offset of config/landing.yaml) -> LandingCase."""
     node.declare_parameter("landing.sea_state", 4)
     node.declare_parameter("landing.wod_speed", 15.0)
     node.declare_parameter("landing.wod_direction", 30.0)
     node.declare_parameter("landing.seed", 0)
+    for k in START_KEYS:
+        node.declare_parameter(f"landing.start_{k}", math.nan)
 
     def get(k):
         return node.get_parameter(f"landing.{k}").value
 
+    off = tuple(float(get(f"start_{k}")) for k in START_KEYS)
     return landing.LandingCase(
         sea_state=int(get("sea_state")),
         wod_speed=float(get("wod_speed")),
         wod_direction=float(get("wod_direction")),
         seed=int(get("seed")),
+        start_offset=off if all(math.isfinite(v) for v in off) else None,
     )
