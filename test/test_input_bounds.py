@@ -395,3 +395,21 @@ def test_a_sensor_faster_than_the_integration_rate_is_refused_naming_its_rate():
         sensor_suite(g)
     g["sensors.imu"] = False
     assert sensor_suite(g) is not None
+
+
+# --- (e) a parameter of the wrong type: one line naming the types ---------------------------
+@pytest.mark.parametrize(
+    "value,given,expected",
+    [
+        (1, "given 1 (an integer)", "expected a bool (true or false)"),
+        ("fast", "given fast (a string)", "expected a number"),
+    ],
+)
+def test_a_wrong_type_at_start_is_one_line_naming_the_types(value, given, expected):
+    """`-p lockstep:=1` printed the parameter's description, twice (a FATAL log line and the
+    refusal): one line now, the given value and type and the expected type."""
+    name = "lockstep" if value == 1 else "rate_hz"
+    rc, lines, out, _ = _refusal("sim_node", [(name, value)])
+    assert rc == 2 and len(lines) == 1, out
+    assert f"parameter '{name}' has the wrong type: {given}, {expected}" in lines[0], out
+    assert out.count("refusing to start") == 1 and "Traceback" not in out, out

@@ -208,7 +208,6 @@ def _first_spin_check(node):
     problem = undeclared_parameter(node)
     if problem:
         print(f"{name}: refusing to start: {problem}", file=sys.stderr, flush=True)
-        node.get_logger().fatal(f"refusing to start: {problem}")
         node.destroy_node()
         rclpy.try_shutdown()
         sys.stdout.flush()
@@ -256,8 +255,7 @@ def start_node(name, make, args=None, before=None):
             text = _first_line(exc) or type(exc).__name__
         else:
             text = f"{type(exc).__name__}: {_first_line(exc)}"
-        if node is not None:
-            node.get_logger().fatal(f"refusing to start: {text}")
+        if node is not None:  # the one line is fail()'s (a log line too printed it twice)
             node.destroy_node()
         rclpy.try_shutdown()
         return fail(text)

@@ -95,6 +95,34 @@ def doubles_as_floats(node, specs):
     node.add_pre_set_parameters_callback(pre_set)
 
 
+_TYPE_WORDS = {
+    "BOOL": "a bool (true or false)",
+    "INTEGER": "an integer",
+    "DOUBLE": "a number",
+    "STRING": "a string",
+    "BYTE_ARRAY": "a byte array",
+    "BOOL_ARRAY": "a list of bools",
+    "INTEGER_ARRAY": "a list of integers",
+    "DOUBLE_ARRAY": "a list of numbers",
+    "STRING_ARRAY": "a list of strings",
+}
+
+
+def wrong_type(exc):
+    """'given 1 (an integer), expected a bool (true or false)' from rclpy's
+    InvalidParameterTypeException ("Trying to set parameter 'x' to '1' of type 'INTEGER',
+    expecting type 'BOOL'")."""
+    import re
+
+    m = re.search(r"to '(.*)' of type '(\w+)', expecting type '(\w+)'", str(exc), re.S)
+    if m is None:
+        return str(exc).split("\n")[0]
+    value, given, expected = m.groups()
+    value = value if len(value) <= 40 else value[:37] + "..."
+    words = _TYPE_WORDS.get
+    return f"given {value} ({words(given, given.lower())}), expected {words(expected, expected)}"
+
+
 def declare(node, specs, defaults, check):
     """Declare every parameter with its descriptor and default; returns {name: value}.  Raises
     ValueError naming the first bad one (type, range or consistency: ``check(name, value,
@@ -107,10 +135,8 @@ def declare(node, specs, defaults, check):
         default = float(defaults[name]) if spec.kind is float else defaults[name]
         try:
             node.declare_parameter(name, default, descriptor(name, spec))
-        except InvalidParameterTypeException:
-            raise ValueError(
-                f"parameter '{name}' has the wrong type: {spec.description}"
-            ) from None
+        except InvalidParameterTypeException as exc:
+            raise ValueError(f"parameter '{name}' has the wrong type: {wrong_type(exc)}") from None
         except InvalidParameterValueException as exc:
             raise ValueError(f"parameter '{name}': {exc}".split("\n")[0]) from None
         g[name] = node.get_parameter(name).value
