@@ -1,9 +1,19 @@
 """ros2 launch shroudfan_sim sim.launch.py [autopilot:=true] [real_time_factor:=1.0]
-[ship:=false] [lockstep:=true] [vehicle_config:=]
+[ship:=false] [lockstep:=true] [vehicle_config:=] [sea_state:=4] [seed:=0]
+[start_aft:=0.0] [start_right:=0.0] [start_up:=3.0]
 
 sim_node (the virtual aircraft), trim_node (trim service), the example autopilot and, with
-ship:=true, ship_node (a ship in a seaway publishing deck_pose and ship/odom, default
-parameters; give sim_node initial.* to start on its deck).
+ship:=true, ship_node (a frigate at 10 kn in a seaway of sea_state and seed, publishing
+deck_pose and ship/odom).
+
+ship:=false: sim_node starts from config/sim.yaml's initial.* and the example autopilot flies
+the default course.  ship:=true: the vehicle starts start_aft m aft of, start_right m to
+starboard of and start_up m above the ship's landing spot, moving with the ship (start_up:=0:
+resting on the spot), with the flight deck's edges of config/ship.yaml and the sea beyond
+them (the deck-landing scenario's start and deck, shroudfan_sim.nodes.deck_landing
+.start_parameters); the autopilot is the deck-landing one of that ship in calm air: it keeps
+station over the spot and lands on a quiescent deck.  The nodes' parameters are
+shroudfan_sim.nodes.launcher.sim_launch_nodes.
 
 lockstep:=true (the default): sim_node integrates from t only once it holds the controls
 answering its odom of t (and, with ship:=true, ship_node's deck_pose of t), so the flight is
@@ -18,20 +28,44 @@ import os
 
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument
-from launch.conditions import IfCondition
-from launch.substitutions import LaunchConfiguration, PythonExpression
+from launch.actions import DeclareLaunchArgument, OpaqueFunction
+from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
-from launch_ros.parameter_descriptions import ParameterValue
+from shroudfan_sim.nodes.deck_landing import start_argument_specs
+
+START = {"aft": "0.0", "right": "0.0", "up": "3.0"}  # over the spot at the station height
+
+
+def _nodes(context):
+    from shroudfan_sim.nodes import deck_landing as dl
+    from shroudfan_sim.nodes import launcher
+
+    def arg(name):
+        return LaunchConfiguration(name).perform(context)
+
+    def flag(name):
+        return arg(name).lower() in ("true", "1", "yes")
+
+    share = get_package_share_directory("shroudfan_sim")
+    return [
+        Node(package="shroudfan_sim", name=n["executable"], output="screen", **n)
+        for n in launcher.sim_launch_nodes(
+            os.path.join(share, "config", "sim.yaml"),
+            autopilot=flag("autopilot"),
+            ship=flag("ship"),
+            real_time_factor=float(arg("real_time_factor")),
+            lockstep=flag("lockstep"),
+            vehicle_config=arg("vehicle_config"),
+            sea_state=int(arg("sea_state")),
+            seed=int(arg("seed")),
+            start_offset=dl.start_offset_argument(
+                arg("start_aft"), arg("start_right"), arg("start_up")
+            ),
+        )
+    ]
 
 
 def generate_launch_description():
-    share = get_package_share_directory("shroudfan_sim")
-    sim_yaml = os.path.join(share, "config", "sim.yaml")
-    # the same file for every node that builds a Vehicle, a string whatever it looks like
-    vehicle = {
-        "vehicle_config": ParameterValue(LaunchConfiguration("vehicle_config"), value_type=str)
-    }
     return LaunchDescription(
         [
             DeclareLaunchArgument("autopilot", default_value="true"),
@@ -44,49 +78,16 @@ def generate_launch_description():
                 description="vehicle YAML (empty: config/vehicle.yaml; e.g. "
                 "vehicle_measured.yaml)",
             ),
-            Node(
-                package="shroudfan_sim",
-                executable="sim_node",
-                name="sim_node",
-                output="screen",
-                parameters=[
-                    sim_yaml,
-                    {
-                        "real_time_factor": LaunchConfiguration("real_time_factor"),
-                        "lockstep": LaunchConfiguration("lockstep"),
-                        "lockstep_inputs": PythonExpression(
-                            [
-                                "'controls,deck_pose' if '",
-                                LaunchConfiguration("ship"),
-                                "'.lower() == 'true' else 'controls'",
-                            ]
-                        ),
-                        **vehicle,
-                    },
-                ],
+            DeclareLaunchArgument(
+                "sea_state", default_value="4", description="ship:=true: the sea state (0-9)"
             ),
-            Node(
-                package="shroudfan_sim",
-                executable="trim_node",
-                name="trim_node",
-                output="screen",
-                parameters=[{"use_sim_time": True, **vehicle}],
+            DeclareLaunchArgument(
+                "seed", default_value="0", description="ship:=true: the seed of the sea"
             ),
-            Node(
-                package="shroudfan_sim",
-                executable="autopilot_node",
-                name="autopilot_node",
-                output="screen",
-                parameters=[{"lockstep": LaunchConfiguration("lockstep"), **vehicle}],
-                condition=IfCondition(LaunchConfiguration("autopilot")),
-            ),
-            Node(
-                package="shroudfan_sim",
-                executable="ship_node",
-                name="ship_node",
-                output="screen",
-                parameters=[{"use_sim_time": True, "lockstep": LaunchConfiguration("lockstep")}],
-                condition=IfCondition(LaunchConfiguration("ship")),
-            ),
+            *[
+                DeclareLaunchArgument(n, default_value=d, description="ship:=true: " + t)
+                for n, d, t in start_argument_specs(START)
+            ],
+            OpaqueFunction(function=_nodes),
         ]
     )

@@ -250,6 +250,7 @@ def _declared(tree):
         if isinstance(c, ast.Call)
         and getattr(c.func, "id", "") == "DeclareLaunchArgument"
         and c.args
+        and isinstance(c.args[0], ast.Constant)  # (not the start arguments' comprehension)
     }
 
 
@@ -257,30 +258,23 @@ def test_the_launch_files_take_vehicle_config():
     takes = _takes_vehicle_config()
     sim = _parse("sim.launch.py")
     assert "vehicle_config" in _declared(sim)
-    # `vehicle = {"vehicle_config": ParameterValue(LaunchConfiguration("vehicle_config"), ...)}`
-    (assign,) = [
-        n
-        for n in ast.walk(sim)
-        if isinstance(n, ast.Assign) and getattr(n.targets[0], "id", "") == "vehicle"
+    # the nodes are launcher.sim_launch_nodes', given the argument
+    (call,) = [
+        c
+        for c in ast.walk(sim)
+        if isinstance(c, ast.Call) and ast.unparse(c.func) == "launcher.sim_launch_nodes"
     ]
-    assert [k.value for k in assign.value.keys] == ["vehicle_config"]
-    assert "LaunchConfiguration('vehicle_config')" in ast.unparse(assign.value)
-    nodes = [
-        c for c in ast.walk(sim) if isinstance(c, ast.Call) and getattr(c.func, "id", "") == "Node"
-    ]
+    kw = {k.arg: ast.unparse(k.value) for k in call.keywords}
+    assert kw["vehicle_config"] == "arg('vehicle_config')"
+    from shroudfan_sim.nodes import launcher
+
+    path = prm.vehicle_path(MEASURED)
     seen = set()
-    for c in nodes:
-        kw = {k.arg: k.value for k in c.keywords}
-        exe = kw["executable"].value
-        seen.add(exe)
-        spread = [
-            v.id
-            for d in ast.walk(kw["parameters"])
-            if isinstance(d, ast.Dict)
-            for k, v in zip(d.keys, d.values)
-            if k is None and isinstance(v, ast.Name)
-        ]
-        assert ("vehicle" in spread) == (exe in takes), exe
+    for ship in (False, True):
+        for n in launcher.sim_launch_nodes(ship=ship, vehicle_config=path):
+            given = {k: v for p in n["parameters"] if isinstance(p, dict) for k, v in p.items()}
+            seen.add(n["executable"])
+            assert (given.get("vehicle_config") == path) == (n["executable"] in takes)
     assert takes - {"landing_referee"} <= seen
     deck = _parse("deck_landing.launch.py")
     assert "vehicle_config" in _declared(deck)

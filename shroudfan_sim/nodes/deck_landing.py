@@ -122,15 +122,17 @@ def node_parameter_values(
 START_KEYS = ("aft", "right", "up")  # landing.start_*: LandingCase.start_offset's (m)
 
 
-def start_argument_specs(up=""):
+def start_argument_specs(defaults=None):
     """The launch files' start arguments, (name, default, description) each: start_aft,
     start_right, start_up, the start in m from the landing spot (LandingCase.start_offset);
-    empty: approach.start_offset of config/landing.yaml (``up``: start_up's default)."""
+    empty: approach.start_offset of config/landing.yaml (``defaults``: {aft, right, up:
+    default string}, each empty when not given)."""
     what = {"aft": "aft of", "right": "to starboard of", "up": "above"}
+    defaults = defaults or {}
     return [
         (
             f"start_{k}",
-            up if k == "up" else "",
+            str(defaults.get(k, "")),
             f"m {what[k]} the landing spot at the start (empty: approach.start_offset of "
             "config/landing.yaml; start_up 0: resting on the spot)",
         )

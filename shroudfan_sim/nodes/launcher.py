@@ -187,6 +187,80 @@ def default_commands(
     return cmds
 
 
+def ship_case(sea_state=4, seed=0, start_offset=None, cfg=None):
+    """The deck-landing case of a flight from a ship in calm air (launch/sim.launch.py
+    ship:=true): the ship of the sea state and seed, the wind over the deck the ship's own
+    speed from the bow (no true wind, as sim.launch.py's nodes have none), no turbulence
+    or air-wake, the start ``start_offset`` (aft, right, up) m from the landing spot."""
+    from ..scenarios import landing
+
+    cfg = landing.load_config(cfg)
+    return landing.LandingCase(
+        sea_state=int(sea_state),
+        wod_speed=float(cfg["ship.speed"]),
+        wod_direction=0.0,
+        seed=int(seed),
+        start_offset=None if start_offset is None else tuple(float(v) for v in start_offset),
+        turbulence="none",
+        airwake="none",
+    )
+
+
+def sim_launch_nodes(
+    sim_yaml="",
+    autopilot=True,
+    ship=False,
+    real_time_factor=1.0,
+    lockstep=True,
+    vehicle_config="",
+    sea_state=4,
+    seed=0,
+    start_offset=(0.0, 0.0, 3.0),
+):
+    """What launch/sim.launch.py starts: [{executable, parameters}] (parameters as
+    launch_ros takes them: a parameter file's path, then dicts): sim_node, trim_node, with
+    ``autopilot`` autopilot_node and with ``ship`` ship_node.  With ``ship`` the flight is
+    the deck-landing scenario's from ship_case (deck_landing.start_parameters: sim_node
+    starts ``start_offset`` (aft, right, up) m from the landing spot, moving with the ship,
+    up 0 resting on it, with the flight deck's edges of config/ship.yaml and the sea
+    beyond; ship_node moves that ship, deck_landing.ship_parameters), and the autopilot is
+    the deck-landing one (station over the spot, then the landing); without, sim_node
+    starts from config/sim.yaml's initial.* and the example autopilot flies the default
+    course.  ``vehicle_config`` goes to every node that builds a Vehicle (empty: none, each
+    node's default config/vehicle.yaml; a ValueError naming a file that cannot be used)."""
+    from . import deck_landing as dl
+    from .common import load_vehicle
+
+    vehicle = {"vehicle_config": str(vehicle_config)} if vehicle_config else {}
+    sim = {
+        "real_time_factor": float(real_time_factor),
+        "lockstep": bool(lockstep),
+        "lockstep_inputs": "controls,deck_pose" if ship else "controls",
+        **vehicle,
+    }
+    nodes = []
+    pilot = {"lockstep": bool(lockstep), **vehicle}
+    if ship:
+        sc = dl.scenario(ship_case(sea_state, seed, start_offset), load_vehicle(vehicle_config))
+        sim.update(dl.start_parameters(sc))
+        values = dl.node_parameter_values(sc, real_time_factor, lockstep, vehicle_config)
+        # the deck-landing autopilot of the same scenario, with no referee to wait for
+        pilot = {**values["autopilot_node"], "landing.wait_for_referee": False}
+        nodes.append(
+            {
+                "executable": "ship_node",
+                "parameters": [{"use_sim_time": True, **dl.ship_parameters(sc, lockstep)}],
+            }
+        )
+    nodes[:0] = [
+        {"executable": "sim_node", "parameters": ([sim_yaml] if sim_yaml else []) + [sim]},
+        {"executable": "trim_node", "parameters": [{"use_sim_time": True, **vehicle}]},
+    ]
+    if autopilot:
+        nodes.insert(2, {"executable": "autopilot_node", "parameters": [pilot]})
+    return nodes
+
+
 def run(
     duration=42.0,
     real_time_factor=1.0,
