@@ -30,6 +30,7 @@
       beyond_height: 0.0        # m, ENU z of the flat surface beyond the edges (the mean sea level)
     odom_frame: odom
     base_frame: base_link
+    frame_prefix: auto          # before base_frame and the sensor frames: auto = the namespace ("uav1/" under /uav1)
     record_bag: ""              # a directory (must not exist): record a rosbag2 of every published topic
     record_storage: sqlite3     # sqlite3 or mcap
     warn_throttle_s: 2.0        # s between repeated warnings of one kind (live)

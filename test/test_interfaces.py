@@ -13,23 +13,25 @@ from rosutil import ROOT, Listener, domain_id
 pytestmark = pytest.mark.ros
 
 
-def _wire_hash(listener, msg_type, topic):
-    """The type name and RIHS01 hash rmw announces for a publisher of ``msg_type``."""
-    listener.node.create_publisher(msg_type, topic, 1)
-    (info,) = listener.node.get_publishers_info_by_topic(topic)
-    return info.topic_type, str(info.topic_type_hash)
+def _wire_hash(msg_type, salt):
+    """The type name and RIHS01 hash rmw announces for a publisher of ``msg_type``, and the
+    hash of Jazzy's tf2_msgs/msg/TFMessage in rosbags' type store."""
+    from rosbags.typesys import Stores, get_typestore
+
+    real = get_typestore(Stores.ROS2_JAZZY).hash_rihs01("tf2_msgs/msg/TFMessage")
+    lis = Listener(domain_id(salt))
+    try:
+        lis.node.create_publisher(msg_type, "hash_probe", 1)
+        (info,) = lis.node.get_publishers_info_by_topic("hash_probe")
+    finally:
+        lis.close()
+    return info.topic_type, str(info.topic_type_hash), real
 
 
 def test_tfmessage_is_the_distributions_type():
-    from rosbags.typesys import Stores, get_typestore
     from tf2_msgs.msg import TFMessage
 
-    real = get_typestore(Stores.ROS2_JAZZY).hash_rihs01("tf2_msgs/msg/TFMessage")
-    lis = Listener(domain_id(601))
-    try:
-        name, built = _wire_hash(lis, TFMessage, "tf_hash_probe")
-    finally:
-        lis.close()
+    name, built, real = _wire_hash(TFMessage, 601)
     assert name == "tf2_msgs/msg/TFMessage"
     assert built == real == (
         "RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087"
@@ -39,14 +41,8 @@ def test_tfmessage_is_the_distributions_type():
 def test_the_hash_check_can_fail():
     """A type with other fields has another hash: the comparison above is not vacuous."""
     from geometry_msgs.msg import TransformStamped
-    from rosbags.typesys import Stores, get_typestore
 
-    real = get_typestore(Stores.ROS2_JAZZY).hash_rihs01("tf2_msgs/msg/TFMessage")
-    lis = Listener(domain_id(602))
-    try:
-        _, other = _wire_hash(lis, TransformStamped, "tf_hash_other")
-    finally:
-        lis.close()
+    _, other, real = _wire_hash(TransformStamped, 602)
     assert other.startswith("RIHS01_") and other != real
 
 

@@ -204,6 +204,18 @@ def test_install_layout_for_ros2_run(workspace):
     assert out.split() == [str(inst), str(inst / "share" / "shroudfan_sim")]
 
 
+def _start_installed(ws, exe, env):
+    """The workspace's installed executable ``exe`` (what `ros2 run shroudfan_sim exe` runs)."""
+    return subprocess.Popen(
+        [str(ws / "install" / "shroudfan_sim" / "lib" / "shroudfan_sim" / exe)],
+        env=env,
+        cwd=str(ws),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+
+
 def test_installed_sim_node_runs(workspace):
     from nav_msgs.msg import Odometry
 
@@ -217,14 +229,7 @@ def test_installed_sim_node_runs(workspace):
         PYTHONPATH=str(site),
         ROS_DOMAIN_ID=str(dom),
     )
-    proc = subprocess.Popen(
-        [str(inst / "lib" / "shroudfan_sim" / "sim_node")],
-        env=env,
-        cwd=str(ws),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
+    proc = _start_installed(ws, "sim_node", env)
     lis = Listener(dom)
     try:
         lis.listen(Odometry, "odom")
@@ -255,14 +260,7 @@ def test_installed_trim_node_serves_the_typed_trim(workspace):
 
     ws, _, _ = workspace
     dom = domain_id(996)
-    proc = subprocess.Popen(
-        [str(ws / "install" / "shroudfan_sim" / "lib" / "shroudfan_sim" / "trim_node")],
-        env=_ws_env(ws, dom),
-        cwd=str(ws),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
+    proc = _start_installed(ws, "trim_node", _ws_env(ws, dom))
     lis = Listener(dom)
     try:
         r = lis.call(Trim, "/trim_node/trim", Trim.Request(speed=10.0, h_over_r=1.0), 120)

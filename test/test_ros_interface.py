@@ -96,7 +96,10 @@ def test_sim_node_bag_every_message_decodes(tmp_path, storage, ns):
     inflow = got[prefix + "/rotor_inflow"][-1]
     assert len(inflow.name) == len(inflow.position) == 24 and inflow.name[5] == "h_over_r"
     assert got[prefix + "/odom"][-1].pose.pose.position.z == pytest.approx(2.2, abs=0.05)
-    assert got[prefix + "/odom"][-1].child_frame_id == "base_link"
+    # under a namespace the body frame is prefixed (frame_prefix auto): uav1/base_link
+    assert got[prefix + "/odom"][-1].child_frame_id == prefix.lstrip("/") + (
+        "/base_link" if ns else "base_link"
+    )
     assert "ros_distro: jazzy" in meta
 
 

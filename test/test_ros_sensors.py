@@ -75,7 +75,7 @@ def test_sensor_topics_at_their_rates_in_rep_103():
         [[i.linear_acceleration.x, i.linear_acceleration.y, i.linear_acceleration.z] for i in imu]
     )
     assert f.mean(0) == pytest.approx([0.0, 0.0, 9.80665], abs=0.1)
-    assert imu[-1].header.frame_id == "base_link"
+    assert imu[-1].header.frame_id == "imu_link"  # base_link -> imu_link on /tf_static
     assert imu[-1].orientation_covariance[0] == -1.0  # no orientation
     sd = CFG["imu.accel_noise_density"] * math.sqrt(CFG["imu.rate"])
     assert imu[-1].linear_acceleration_covariance[8] == pytest.approx(sd * sd)
@@ -99,7 +99,7 @@ def test_sensor_topics_at_their_rates_in_rep_103():
     enu = sen.geodetic_to_enu(last.latitude, last.longitude, last.altitude, (45.0, 7.0, 100.0))
     assert abs(enu[0]) < 10.0 and abs(enu[1]) < 10.0 and abs(enu[2] - 3.0) < 15.0
     h2 = CFG["fix.horizontal_error"] ** 2 + CFG["fix.horizontal_noise"] ** 2
-    assert last.position_covariance[0] == pytest.approx(h2) and last.header.frame_id == "base_link"
+    assert last.position_covariance[0] == pytest.approx(h2) and last.header.frame_id == "gps_link"
 
     # deck_relative: in the deck frame (x along the deck's 30 deg yaw, y to port, z up)
     dr = [d for d in got["deck_relative"] if stamp(d) > stamp(got["deck_relative"][-1]) - 0.5]

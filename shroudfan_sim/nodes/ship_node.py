@@ -19,6 +19,8 @@ with the sim time of the motion:
                                             wind, turbulence and the ship's air-wake moving with
                                             it (world/wind.py), at the vehicle's position from
                                             odom -- sim_node takes it as its wind override
+  pub /tf        tf2_msgs/TFMessage         odom -> ship_frame (ship/odom's pose) and
+                                            odom -> deck (deck_pose), stamped as those
   sub odom       nav_msgs/Odometry          the vehicle (lockstep, or the wind on)
 
 Stamps are the grid times k / rate_hz (k >= 1) of sim time: strictly increasing, at least
@@ -42,6 +44,7 @@ import numpy as np
 from ..model import frames
 from ..model.slots import STATE
 from ..world.ship import SHIP_DEFAULTS
+from . import tf_frames
 from .common import header_ns, ns_to_stamp, seconds_to_stamp, spin_until_shutdown, start_node
 from .parameters import Spec, declare, spec_problem
 
@@ -198,6 +201,7 @@ class ShipNode:
         q = qos.QoSProfile(depth=10)
         self.pub_deck = node.create_publisher(PoseStamped, "deck_pose", q)
         self.pub_odom = node.create_publisher(Odometry, "ship/odom", q)
+        self.pub_tf = tf_frames.tf_publisher(node)  # odom -> ship, odom -> deck
         self.wind = self._make_wind(g)
         self.vehicle = None  # (position NED, velocity NED) of the vehicle from odom
         self.lockstep = bool(g["lockstep"])
@@ -327,7 +331,10 @@ class ShipNode:
         tw.linear.x, tw.linear.y, tw.linear.z = (float(a) for a in v)
         tw.angular.x, tw.angular.y, tw.angular.z = (float(a) for a in w)
         self.pub_odom.publish(o)
-        sent = [(self.pub_deck, m), (self.pub_odom, o)]
+        children = [(o.child_frame_id, o.pose.pose), (tf_frames.DECK_FRAME, m.pose)]
+        tf = tf_frames.from_poses(o.header, children)
+        self.pub_tf.publish(tf)
+        sent = [(self.pub_deck, m), (self.pub_odom, o), (self.pub_tf, tf)]
         if self.wind is not None:
             w = self._publish_wind(t, sec, nsec)
             if w is not None:

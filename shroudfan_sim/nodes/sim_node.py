@@ -26,6 +26,9 @@ Topics (relative names, so a namespace or remapping applies):
                                             z up): the pose of base_link relative to the deck
   (each sensor at its own rate in sim time, stamped at its sample time and published its
    latency later: model/sensors.py, config/sensors.yaml)
+  pub /tf, /tf_static  tf2_msgs/TFMessage   odom -> base_link (stamped as odom); base_link ->
+                                            imu_link, range_link, gps_link at the mounts
+                                            (tf_frames.py; frame_prefix under a namespace)
   pub /clock        rosgraph_msgs/Clock     when publish_clock is true (the node owns sim time)
   pub /diagnostics  diagnostic_msgs/DiagnosticArray
 Services: ~/reset (std_srvs/Trigger; keeps the pause state), ~/pause (std_srvs/SetBool).
@@ -65,6 +68,7 @@ from .parameters import declare
 from .sim_diagnostics import diagnostic_array
 from .sim_parameters import PARAMETERS, check_value
 from .sim_sensors import SensorTopics
+from .tf_frames import VehicleTf, prefixed, resolve_prefix, sensor_frame_ids
 from .wire import record_message
 
 # a controls message longer than this is refused before it is deserialised (four joints take
@@ -142,6 +146,8 @@ class SimNode:
         self.node = node
         g = declare(node, PARAMETERS, sim_defaults(), check_value)
         self.cfg = g
+        prefix = resolve_prefix(g["frame_prefix"], node.get_namespace())  # tf_frames.py
+        g["base_frame"] = prefixed(prefix, g["base_frame"])
         floats = ("rate_hz", "publish_rate_hz", "real_time_factor", "command_timeout")
         for k in (*floats, "warn_throttle_s"):
             g[k] = float(g[k])
@@ -191,7 +197,10 @@ class SimNode:
         self.pub_wind = node.create_publisher(TwistStamped, "wind/applied", q)
         self._wind_msg = TwistStamped()
         self._wind_msg.header.frame_id = g["odom_frame"]
-        self.sensors = SensorTopics(node, self.core.sensors, g["base_frame"], q)
+        sensor_frames = sensor_frame_ids(prefix, self.core.sensors)
+        self.sensors = SensorTopics(node, self.core.sensors, sensor_frames, q)
+        self.tf = VehicleTf(node, g["odom_frame"], g["base_frame"], sensor_frames,
+                            self.core.sensors, *seconds_to_stamp(self.core.t))
         node.create_service(Trigger, "~/reset", self._on_reset)
         node.create_service(SetBool, "~/pause", self._on_pause)
         node.add_on_set_parameters_callback(self._on_set_parameters)
@@ -428,7 +437,7 @@ class SimNode:
         if force or now - self._matched_at >= 0.2:
             self._matched_at = now
             pubs = [self.pub_odom, self.pub_inflow, self.pub_wind, *self.pub_wrench.values()]
-            pubs += self.sensors.pub.values()
+            pubs += [*self.sensors.pub.values(), self.tf.pub]
             if self.pub_clock is not None:
                 pubs.append(self.pub_clock)
             self._matched = {p: p.get_subscription_count() > 0 for p in pubs}
@@ -456,6 +465,7 @@ class SimNode:
         if rec or m.get(self.pub_odom, True):
             data = self.wire_odom.pack(sec, nsec, y[0:7], y[7:13])
             emit(self.pub_odom, self.topic["odom"], "odom", data, t_ns)
+        self.tf.publish(sec, nsec, y, m)  # odom -> base_link, stamped as odom
         if rec or any(m.get(p, True) for p in self.pub_wrench.values()):
             w = (out[self._wrench_idx] * self._wrench_sign).tolist()
             for i, (key, _, _) in enumerate(WRENCH_TOPICS):

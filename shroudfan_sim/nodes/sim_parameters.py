@@ -110,6 +110,11 @@ PARAMETERS = {
     ),
     "odom_frame": Spec(str, "frame id of odom's pose (ENU)"),
     "base_frame": Spec(str, "frame id of the body (FLU): odom's child frame, the wrenches"),
+    "frame_prefix": Spec(
+        str,
+        "put before base_frame and the sensor frames (not odom_frame); auto: the namespace, "
+        "'uav1/' under /uav1, '' at the root (tf_frames.py)",
+    ),
     "record_bag": Spec(
         str,
         "directory of a rosbag2 to record every published topic into (must not exist; "

@@ -15,9 +15,11 @@ from .wire import record_message
 
 class SensorTopics:
     """The publishers of a suite's enabled sensors ({} for None), their messages filled once
-    (covariances, frames, limits); ``publish`` sets each measurement's stamp and values."""
+    (covariances, frames, limits); ``publish`` sets each measurement's stamp and values.
+    ``frame_ids``: {sensor: its header.frame_id} (tf_frames.sensor_frame_ids: imu_link,
+    range_link, gps_link, deck)."""
 
-    def __init__(self, node, suite, base_frame, qos):
+    def __init__(self, node, suite, frame_ids, qos):
         from geometry_msgs.msg import PoseStamped
         from sensor_msgs.msg import Imu, NavSatFix, Range
 
@@ -29,7 +31,7 @@ class SensorTopics:
             if suite[name].enabled:
                 self.pub[name] = node.create_publisher(kinds[name], name, qos)
                 m = kinds[name]()
-                m.header.frame_id = "deck" if name == "deck_relative" else base_frame
+                m.header.frame_id = frame_ids[name]
                 self.msg[name] = m
         self._fill_constants(suite)
 
