@@ -227,3 +227,32 @@ def test_layout_names_every_module():
     top = f"{PKG}/__main__.py"
     bad = [p for p in tree if p.rstrip("/") not in named and p != top]
     assert not bad, f"the README's Layout leaves out: {bad}"
+
+
+def test_ros_md_hover_roots_are_the_models():
+    """The hover roots docs/ros.md quotes are the model's (it quoted heave -0.14 where the
+    model's is -0.325): each figure within its last printed digit."""
+    from shroudfan_sim.model import stability, trim
+    from shroudfan_sim.model.vehicle import Vehicle
+
+    with open(os.path.join(ROOT, "docs", "ros.md"), encoding="utf-8") as f:
+        text = " ".join(f.read().split())
+    m = re.search(
+        r"pairs with positive real part, ([\d.]+) \+- ([\d.]+)i and ([\d.]+) \+- ([\d.]+)i 1/s"
+        r".*?stable heave \((-[\d.]+)\), pitch/roll subsidence \((-[\d.]+)\) and yaw "
+        r"\((-[\d.]+)\) roots",
+        text,
+    )
+    assert m, "the hover roots sentence of docs/ros.md is not found"
+    v = Vehicle()
+    _, found = stability.modes(v, trim.trim(v, trim.TrimCondition(speed=0.0)))
+    modes = {md.name: md.eigenvalue for md in found if md.name != "conical"}
+    conical = [md.eigenvalue for md in found if md.name == "conical"]  # sorted: -real
+    quoted = [float(g) for g in m.groups()]
+    model = [
+        conical[0].real, abs(conical[0].imag), conical[1].real, abs(conical[1].imag),
+        modes["Hv"].real, modes["P.S."].real, modes["Sp"].real,
+    ]  # fmt: skip
+    for q, x, g in zip(quoted, model, m.groups()):
+        step = 10.0 ** -len(g.split(".")[1])
+        assert abs(q - x) <= step, (g, x)
