@@ -97,9 +97,22 @@ def test_sim_node_bag_every_message_decodes(tmp_path, storage, ns):
     assert len(inflow.name) == len(inflow.position) == 24 and inflow.name[5] == "h_over_r"
     assert got[prefix + "/odom"][-1].pose.pose.position.z == pytest.approx(2.2, abs=0.05)
     # under a namespace the body frame is prefixed (frame_prefix auto): uav1/base_link
-    assert got[prefix + "/odom"][-1].child_frame_id == prefix.lstrip("/") + (
-        "/base_link" if ns else "base_link"
+    fp = prefix.lstrip("/") + "/" if ns else ""
+    assert got[prefix + "/odom"][-1].child_frame_id == fp + "base_link"
+    # TF, decoded as Jazzy's tf2_msgs/msg/TFMessage: odom -> base_link with every odom, the
+    # sensor mounts once
+    tf = got["/tf"]
+    assert len(tf) == len(got[prefix + "/odom"])
+    assert {(t.header.frame_id, t.child_frame_id) for m in tf for t in m.transforms} == {
+        ("odom", fp + "base_link")
+    }
+    assert tf[-1].transforms[0].transform.translation.z == pytest.approx(
+        got[prefix + "/odom"][-1].pose.pose.position.z
     )
+    (static,) = got["/tf_static"]
+    assert {t.child_frame_id for t in static.transforms} == {
+        fp + f for f in ("imu_link", "range_link", "gps_link")
+    }
     assert "ros_distro: jazzy" in meta
 
 

@@ -200,7 +200,7 @@ class SimNode:
         sensor_frames = sensor_frame_ids(prefix, self.core.sensors)
         self.sensors = SensorTopics(node, self.core.sensors, sensor_frames, q)
         self.tf = VehicleTf(node, g["odom_frame"], g["base_frame"], sensor_frames,
-                            self.core.sensors, *seconds_to_stamp(self.core.t))
+                            self.core.sensors, *seconds_to_stamp(self.core.t), self.recorder)
         node.create_service(Trigger, "~/reset", self._on_reset)
         node.create_service(SetBool, "~/pause", self._on_pause)
         node.add_on_set_parameters_callback(self._on_set_parameters)
@@ -465,7 +465,7 @@ class SimNode:
         if rec or m.get(self.pub_odom, True):
             data = self.wire_odom.pack(sec, nsec, y[0:7], y[7:13])
             emit(self.pub_odom, self.topic["odom"], "odom", data, t_ns)
-        self.tf.publish(sec, nsec, y, m)  # odom -> base_link, stamped as odom
+        self.tf.publish(sec, nsec, y, m, recorder)  # odom -> base_link, stamped as odom
         if rec or any(m.get(p, True) for p in self.pub_wrench.values()):
             w = (out[self._wrench_idx] * self._wrench_sign).tolist()
             for i, (key, _, _) in enumerate(WRENCH_TOPICS):

@@ -25,6 +25,7 @@ import math
 import numpy as np
 
 from ..model import frames
+from .wire import record_message
 
 SENSOR_FRAMES = {"imu": "imu_link", "range": "range_link", "fix": "gps_link"}
 DECK_FRAME = "deck"
@@ -135,9 +136,12 @@ def from_poses(header, children):
 
 
 class VehicleTf:
-    """sim_node's TF: /tf_static of the sensor mounts at once, ``publish`` odom -> base_link."""
+    """sim_node's TF: /tf_static of the sensor mounts at once, ``publish`` odom -> base_link;
+    both into ``recorder`` too (io.recorder.BagRecorder of record_bag; None: no bag)."""
 
-    def __init__(self, node, odom_frame, base_frame, sensor_frames, suite, sec=0, nsec=0):
+    def __init__(
+        self, node, odom_frame, base_frame, sensor_frames, suite, sec=0, nsec=0, recorder=None
+    ):
         from tf2_msgs.msg import TFMessage
 
         self.TFMessage = TFMessage
@@ -151,15 +155,23 @@ class VehicleTf:
         self.static = static
         if static.transforms:
             self.pub_static.publish(static)
+            if recorder is not None:
+                record_message(recorder, "/tf_static", static, sec * 1_000_000_000 + nsec)
 
-    def publish(self, sec, nsec, y, matched):
+    def publish(self, sec, nsec, y, matched, recorder=None):
         """odom -> base_link of the odom vector ``y`` (position ENU, quaternion x, y, z, w)
-        stamped (sec, nsec), when /tf has subscribers (``matched``: {publisher: has them})."""
-        if not matched.get(self.pub, True):
+        stamped (sec, nsec), when /tf has subscribers (``matched``: {publisher: has them})
+        and into ``recorder`` (None: none)."""
+        live = matched.get(self.pub, True)
+        if not (live or recorder is not None):
             return
         m = self._msg
         m.header.stamp.sec, m.header.stamp.nanosec = sec, nsec
         tr, r = m.transform.translation, m.transform.rotation
         tr.x, tr.y, tr.z = y[0], y[1], y[2]
         r.x, r.y, r.z, r.w = y[3], y[4], y[5], y[6]
-        self.pub.publish(self.TFMessage(transforms=[m]))
+        msg = self.TFMessage(transforms=[m])
+        if live:
+            self.pub.publish(msg)
+        if recorder is not None:
+            record_message(recorder, "/tf", msg, sec * 1_000_000_000 + nsec)
