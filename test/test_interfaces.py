@@ -82,7 +82,7 @@ def test_a_tfmessage_crosses_processes():
         "p = n.create_publisher(TFMessage, 'tf_probe', 10)\n"
         "t = TransformStamped(); t.header.frame_id = 'odom'; t.child_frame_id = 'base_link'\n"
         "t.transform.translation.z = 2.5\n"
-        "for _ in range(100):\n"
+        "for _ in range(600):\n"
         "    p.publish(TFMessage(transforms=[t])); time.sleep(0.05)\n"
     )
     proc = subprocess.Popen(
