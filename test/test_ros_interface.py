@@ -361,6 +361,8 @@ def test_trim_node_parameters_and_concurrent_solve_condition():
                 SetParametersAtomically, "/trim_node/solve_condition", req, timeout=30
             ).result
             assert not res.successful and name in json.loads(res.reason)["reason"]
+            # as `ros2 service call` prints it (repr), still JSON (a ' was printed \')
+            assert name in json.loads(repr(res.reason)[1:-1])["reason"]
         # heading is ENU yaw: facing north at 10 m/s is NED heading 0;
         # nose down is REP 103 pitch > 0
         t = request_trim(

@@ -231,7 +231,7 @@ class TrimNode:
         except Exception as exc:  # noqa: BLE001 - a request must never kill the node
             d = {"converged": False, "reason": f"error: {exc}"}
         d["request"] = cond
-        text = json.dumps(jsonable(d))
+        text = json_text(d)
         self.pub_result.publish(self.String(data=text))
         if "controls" in d:
             js = self.JointState()
@@ -280,12 +280,19 @@ class TrimNode:
                 cond[pm.name] = v
         if problems:
             response.result.successful = False
-            response.result.reason = json.dumps(
-                {"converged": False, "reason": "; ".join(problems), "request": jsonable(cond)}
+            response.result.reason = json_text(
+                {"converged": False, "reason": "; ".join(problems), "request": cond}
             )
             return response
         response.result.reason, response.result.successful, _ = self._answer(cond)
         return response
+
+
+def json_text(d):
+    """The JSON of an answer with every ' written \\u0027: `ros2 service call` prints the
+    reply's strings in Python's repr, which escapes a ' as \\', so a copied reply with one
+    was not valid JSON."""
+    return json.dumps(jsonable(d)).replace("'", "\\u0027")
 
 
 def main(args=None):
