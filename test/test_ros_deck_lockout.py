@@ -6,6 +6,7 @@ ROS in test_deck_lockout.py.  And the stamps go to the rules in exact integer na
 a wall-clock stamp poses exactly 1 ms apart are all accepted, one 999,999 ns after the last is
 refused as too close."""
 
+import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
@@ -93,3 +94,49 @@ def test_wall_clock_stamps_are_compared_in_exact_nanoseconds_over_ros():
         d = counters()
         assert int(d["deck_stamp"]) == 1 and int(d["rejected_total"]) == 1, d
         assert proc.poll() is None
+
+
+def test_the_documented_command_line_deck_pose_and_wind_are_taken():
+    """What docs/ros.md gives a user of `ros2 topic pub -r 10`: deck_pose and wind with
+    `header: {stamp: now, frame_id: odom}` (the publishing node's clock, the wall clock) at
+    10 Hz: every message accepted, the wind applied (an unstamped one is refused)."""
+    import os
+    import re
+    import time
+
+    from geometry_msgs.msg import TwistStamped
+
+    from rosutil import ROOT
+
+    with open(os.path.join(ROOT, "docs", "ros.md"), encoding="utf-8") as f:
+        doc = f.read()
+    for topic, kind in (("deck_pose", "PoseStamped"), ("wind", "TwistStamped")):
+        assert re.search(
+            rf"ros2 topic pub -r 10 /{topic} geometry_msgs/msg/{kind} "
+            r"\"\{header: \{stamp: now, frame_id: odom\}",
+            doc,
+        ), f"docs/ros.md has no ros2 topic pub line for {topic}"
+    params = [("command_timeout", 100.0), ("initial.h_over_r", 4.0)]
+    with node_and_listener("sim_node", domain_id(22), params) as (proc, lis):
+        lis.listen(DiagnosticArray, "/diagnostics")
+        lis.listen(TwistStamped, "wind/applied")
+        deck = lis.publisher(PoseStamped, "deck_pose")
+        wind = lis.publisher(TwistStamped, "wind")
+        assert lis.spin_until(
+            lambda: deck.get_subscription_count() and wind.get_subscription_count(), 40
+        )
+        for _ in range(30):  # 3 s at 10 Hz, stamped now on the wall clock
+            p = _pose(time.time_ns())
+            w = TwistStamped()
+            w.header.frame_id = "odom"
+            w.header.stamp = p.header.stamp
+            w.twist.linear.x = 5.0
+            deck.publish(p)
+            wind.publish(w)
+            lis.spin(0.1)
+        n = len(lis.msgs["/diagnostics"])
+        assert lis.spin_until(lambda: len(lis.msgs["/diagnostics"]) > n + 1, 10)
+        d, _ = diag_values(lis.msgs["/diagnostics"][-1], "inputs")
+        assert int(d["rejected_total"]) == 0, d
+        applied = [m.twist.linear.x for m in lis.msgs["wind/applied"]]
+        assert applied.count(pytest.approx(5.0, abs=1e-6)) > 100, applied[-20:]
