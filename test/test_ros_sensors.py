@@ -90,6 +90,17 @@ def test_sensor_topics_at_their_rates_in_rep_103():
         z = _at(odom, stamp(r)).pose.pose.position.z
         assert r.range == pytest.approx(z - CFG["range.mount"][2], abs=0.1)
     assert rng[-1].max_range == pytest.approx(CFG["range.range_max"])
+    # its variance the range model's: white noise, turn-on bias, resolution (it was 0)
+    var = (
+        CFG["range.noise"] ** 2
+        + CFG["range.turn_on_bias"] ** 2
+        + CFG["range.resolution"] ** 2 / 12
+    )
+    assert rng[-1].variance == pytest.approx(var, rel=1e-6)
+    # odom, the true state: a diagonal floor of 1e-9 in both covariances (they were 0)
+    for cov in (odom[-1].pose.covariance, odom[-1].twist.covariance):
+        c = np.array(cov).reshape(6, 6)
+        assert np.array_equal(c, np.eye(6) * 1e-9), c
 
     # fix: about the configured origin, the vehicle 3 m above it
     fix = got["fix"]

@@ -120,6 +120,9 @@ def inflow_values(row):
     return values
 
 
+# odom is the true state: its covariances' diagonal is a floor, (3.2e-5)^2 (m^2, rad^2, (m/s)^2,
+# (rad/s)^2), far below any sensor's error, not 0 (which estimators take for a singular input)
+ODOM_VARIANCE = 1e-9
 POSE = "geometry_msgs/msg/PoseStamped"
 TWIST = "geometry_msgs/msg/TwistStamped"
 WRENCH_TOPICS = (
@@ -222,7 +225,7 @@ class SimNode:
         topics' qualified names and the index maps from the model's output row."""
         from . import wire
 
-        self.wire_odom = wire.odometry(g["odom_frame"], g["base_frame"])
+        self.wire_odom = wire.odometry(g["odom_frame"], g["base_frame"], ODOM_VARIANCE)
         self.wire_wrench = {k: wire.wrench_stamped(g["base_frame"]) for k, _, _ in WRENCH_TOPICS}
         self.wire_inflow = wire.joint_state(g["base_frame"], ROTOR_INFLOW_FIELDS)
         self.wire_clock = wire.clock()

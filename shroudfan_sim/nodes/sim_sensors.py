@@ -13,6 +13,14 @@ from .sim_parameters import SENSOR_TOPICS
 from .wire import record_message
 
 
+def range_variance(r):
+    """sensor_msgs/Range.variance (m^2) of the range model (world.sensors.RangeSensor): the
+    white noise's and the turn-on bias's variances (the bias is unknown to a user: an error of
+    the run) when noisy, and the resolution's quantisation, res^2 / 12, always."""
+    noisy = r.sigma**2 + r.b0**2 if r.noisy else 0.0
+    return float(noisy + r.resolution**2 / 12.0)
+
+
 class SensorTopics:
     """The publishers of a suite's enabled sensors ({} for None), their messages filled once
     (covariances, frames, limits); ``publish`` sets each measurement's stamp and values.
@@ -54,6 +62,7 @@ class SensorTopics:
             m.radiation_type = Range.INFRARED
             m.field_of_view = r.field_of_view
             m.min_range, m.max_range = r.range_min, r.range_max
+            m.variance = range_variance(r)
         m = self.msg.get("fix")
         if m is not None:
             m.status.status = NavSatStatus.STATUS_FIX

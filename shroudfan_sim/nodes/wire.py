@@ -96,17 +96,22 @@ class _Packed:
         return bytes(buf)
 
 
-def odometry(frame_id, child_frame_id):
+def odometry(frame_id, child_frame_id, variance=0.0):
     """nav_msgs/Odometry:
-    pack(sec, nsec, (px, py, pz, qx, qy, qz, qw), (vx, vy, vz, wx, wy, wz))."""
+    pack(sec, nsec, (px, py, pz, qx, qy, qz, qw), (vx, vy, vz, wx, wy, wz)); both
+    covariances the constant diagonal ``variance`` (row-major 6x6)."""
     c = _Cdr()
     c.header(frame_id)
     c.string(child_frame_id)
     pose = c.doubles(7)  # position, orientation (x, y, z, w)
-    c.doubles(36)  # pose covariance
+    pose_cov = c.doubles(36)
     twist = c.doubles(6)  # linear, angular
-    c.doubles(36)  # twist covariance
-    return _Packed(c, [(pose, 7), (twist, 6)])
+    twist_cov = c.doubles(36)
+    packed = _Packed(c, [(pose, 7), (twist, 6)])
+    for off in (pose_cov, twist_cov):
+        for i in range(6):
+            struct.pack_into("<d", packed.buf, off + 8 * 7 * i, float(variance))
+    return packed
 
 
 def wrench_stamped(frame_id):
