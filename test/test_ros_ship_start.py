@@ -77,29 +77,22 @@ def test_the_ship_start_is_over_the_spot_with_the_deck_edges():
         dl.start_offset_argument("0", "0", "x")
 
 
-@pytest.mark.ros
-def test_at_30_s_odom_deck_pose_and_contact_agree():
-    """sim.launch.py ship:=true's nodes (sim_launch_nodes, as ros2 launch starts them) in
-    lockstep as fast as they go: at t = 30 s the vehicle is over the moving spot (or on
-    it), its contact force is that of its feet on that deck, not of a phantom one."""
-    pytest.importorskip("rclpy")
-    from geometry_msgs.msg import PoseStamped, WrenchStamped
-    from nav_msgs.msg import Odometry
-
-    from rosutil import Listener, domain_id, node_env, stamp, stop
-    from shroudfan_sim.model.slots import STATE
-    from shroudfan_sim.nodes.common import odom_to_state
-
+def ship_nodes(domain, autopilot, start_offset):
+    """sim.launch.py ship:=true's nodes (sim_launch_nodes, as ros2 launch starts them, less
+    trim_node: a service nobody calls here) as processes on ``domain``, in lockstep as fast
+    as they go."""
     import subprocess
     import sys
 
+    from rosutil import node_env
+
     nodes = launcher.sim_launch_nodes(
-        config_file("sim.yaml"), ship=True, real_time_factor=0.0, sea_state=4
+        config_file("sim.yaml"), autopilot=autopilot, ship=True, real_time_factor=0.0,
+        start_offset=start_offset,
     )
-    dom = domain_id(741)
     procs = []
     for n in nodes:
-        if n["executable"] == "trim_node":  # (a service nobody calls here)
+        if n["executable"] == "trim_node":
             continue
         args = []
         for prm in n["parameters"]:
@@ -107,39 +100,103 @@ def test_at_30_s_odom_deck_pose_and_contact_agree():
         cmd = [sys.executable, "-m", f"shroudfan_sim.nodes.{n['executable']}", "--ros-args"]
         procs.append(
             subprocess.Popen(
-                cmd + args, env=node_env(dom), stdout=subprocess.PIPE,
+                cmd + args, env=node_env(domain), stdout=subprocess.PIPE,
                 stderr=subprocess.STDOUT, text=True,
             )
         )
-    lis = Listener(dom)
+    return procs
+
+
+def fly_to(domain, t_end, autopilot=True, start_offset=(0.0, 0.0, 3.0), answer=None):
+    """The nodes run to sim time ``t_end``: (odom, deck_pose, wrench/contact) of the last
+    state at or before it; ``answer(listener, odom)``: a controller of the test's own (with
+    autopilot False, sim_node in lockstep waits for its controls)."""
+    from geometry_msgs.msg import PoseStamped, WrenchStamped
+    from nav_msgs.msg import Odometry
+
+    from rosutil import Listener, stamp, stop
+
+    procs = ship_nodes(domain, autopilot, start_offset)
+    lis = Listener(domain)
     try:
-        lis.listen(Odometry, "odom", 200)
         lis.listen(PoseStamped, "deck_pose", 200)
         lis.listen(WrenchStamped, "wrench/contact", 200)
+        lis.msgs["odom"] = []
+
+        def on_odom(m):
+            lis.msgs["odom"].append(m)
+            if answer is not None:
+                answer(lis, m)
+
+        lis.node.create_subscription(Odometry, "odom", on_odom, 200)
         assert lis.spin_until(
-            lambda: lis.msgs["odom"] and stamp(lis.msgs["odom"][-1]) >= 30.0, 240
+            lambda: lis.msgs["odom"] and stamp(lis.msgs["odom"][-1]) >= t_end, 300
         ), [stop(p)[-2000:] for p in procs]
         lis.spin(0.3)
     finally:
         lis.close()
         texts = [stop(p) for p in procs]
-    near = [m for m in lis.msgs["odom"] if 29.5 <= stamp(m) <= 30.0]
-    assert near, texts
-    odom = near[-1]
+    odom = [m for m in lis.msgs["odom"] if stamp(m) <= t_end][-1]
     t = stamp(odom)
-    deck = {stamp(m): m for m in lis.msgs["deck_pose"]}[t]
-    wrench = {stamp(m): m for m in lis.msgs["wrench/contact"]}[t]
+    deck = {stamp(m): m for m in lis.msgs["deck_pose"]}.get(t)
+    wrench = {stamp(m): m for m in lis.msgs["wrench/contact"]}.get(t)
+    assert deck is not None and wrench is not None, texts
+    return odom, deck, wrench
+
+
+def on_or_over_the_deck(odom, deck, wrench, reach=1.5):
+    """The vehicle over the deck_pose spot within ``reach`` m, and its contact force that of
+    its feet on that deck: (height of the c.g. over the deck, normal force N)."""
+    from shroudfan_sim.model.slots import STATE
+    from shroudfan_sim.nodes.common import odom_to_state
+
     p, d = odom.pose.pose.position, deck.pose.position
-    # on or over the spot (the deck-landing autopilot keeps station there, then lands)
-    assert math.hypot(p.x - d.x, p.y - d.y) < 1.5, (p, d)
+    assert math.hypot(p.x - d.x, p.y - d.y) < reach, (p, d)
     x = odom_to_state(odom)
     spot, q, _ = dl.deck_from_pose(deck)
     n = frames.quat_to_dcm(q)[:, 2]  # into the deck
     height = float(np.dot(spot - x[STATE.slice("position")], n))  # c.g. over the deck plane
     force = dl.contact_normal_force(wrench, x, q)
     W = Vehicle().params.values["mass.weight"]
-    if force > 0.0:  # feet on this deck: the c.g. 0.22 m up less the gear's stroke
+    if force > 0.0:  # feet on this deck: the c.g. 0.22 m up less the gear's compression
         assert 0.05 < height < 0.25 and force < 4.0 * W, (height, force)
     else:
         assert height > 0.2, height
-    assert p.z > 5.0  # 6 m deck: not down at the sea
+    assert p.z > 5.0  # the 6 m deck, not down at the sea
+    return height, force
+
+
+@pytest.mark.ros
+def test_resting_on_the_spot_the_vehicle_rides_the_ship_at_30_s():
+    """start_up:=0, autopilot:=false: the vehicle rests on the spot and the test is the
+    controller sim_node waits for in lockstep (flat pitch, stamped as each odom); at t = 30 s
+    it is on the moving deck (the ship 154 m on), its contact force about its weight on
+    that deck, not a phantom one's."""
+    pytest.importorskip("rclpy")
+    from sensor_msgs.msg import JointState
+
+    from shroudfan_sim.model.params import CONTROL_NAMES
+
+    pub = {}
+    flat = [-0.03 if n == "collective" else 0.0 for n in CONTROL_NAMES]
+
+    def answer(lis, odom):
+        if "p" not in pub:
+            pub["p"] = lis.node.create_publisher(JointState, "controls", 10)
+        js = JointState()
+        js.header.stamp = odom.header.stamp
+        js.name = list(CONTROL_NAMES)
+        js.position = list(flat)
+        pub["p"].publish(js)
+
+    odom, deck, wrench = fly_to(domain_id_of(742), 30.0, False, (0.0, 0.0, 0.0), answer)
+    height, force = on_or_over_the_deck(odom, deck, wrench, reach=3.0)
+    W = Vehicle().params.values["mass.weight"]
+    assert 0.5 * W < force < 2.0 * W, force
+    assert deck.pose.position.y > 100.0  # the ship has moved on: the deck went with it
+
+
+def domain_id_of(salt):
+    from rosutil import domain_id
+
+    return domain_id(salt)
