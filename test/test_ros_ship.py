@@ -236,8 +236,11 @@ def test_ship_node_answers_each_vehicle_odom_with_its_deck_and_wind_stamped_as_i
     params = [(k, v) for k, v in p.items() if k not in ("x", "y")]
     params += [("wind.speed", 12.0), ("wind.turbulence", "dryden"), ("wind.seed", 5)]
     with node_and_listener("ship_node", dom, params) as (proc, lis):
-        for topic, kind in (("deck_pose", PoseStamped), ("ship/odom", Odometry),
-                            ("wind", TwistStamped)):
+        for topic, kind in (
+            ("deck_pose", PoseStamped),
+            ("ship/odom", Odometry),
+            ("wind", TwistStamped),
+        ):
             lis.listen(kind, topic)
         pub = lis.publisher(Odometry, "odom")
         assert lis.spin_until(lambda: pub.get_subscription_count() > 0, 30), stop(proc)
@@ -270,8 +273,14 @@ def test_ship_node_answers_each_vehicle_odom_with_its_deck_and_wind_stamped_as_i
         ]
     ship = model_ship(**p)
     check_against(ship, deck, odom, ship.spot_lever, np.zeros(3))
-    model = Wind(speed=12.0, direction_from=frames.ned_heading_from_enu_yaw(math.pi / 2),
-                 turbulence="dryden", ship=ship, airwake="builtin", seed=5)
+    model = Wind(
+        speed=12.0,
+        direction_from=frames.ned_heading_from_enu_yaw(math.pi / 2),
+        turbulence="dryden",
+        ship=ship,
+        airwake="builtin",
+        seed=5,
+    )
     for o, w in zip(sent[:12], wind[:12]):
         x = odom_to_state(o)
         C = frames.quat_to_dcm(x[STATE.slice("quat")])
@@ -406,3 +415,50 @@ def test_ship_node_bad_parameter_exits_2_naming_it(key, value):
     assert rc == 2, out
     lines = [ln for ln in out.splitlines() if ln.startswith("ship_node: refusing to start")]
     assert len(lines) == 1 and key in lines[0], out
+
+
+@pytest.mark.parametrize(
+    "params,expect",
+    [([], "no odom from the vehicle"), ([("lockstep", False)], "no /clock (use_sim_time")],
+)
+def test_ship_node_alone_says_what_it_waits_for(params, expect):
+    """ship_node started alone waited for its clock in silence (the vehicle's odom in
+    lockstep, /clock with use_sim_time): after 5 s it says so (again every 30 s), and says
+    when the clock is heard."""
+    import threading
+
+    dom = domain_id(460 + len(params))
+    proc = start_node("ship_node", dom, params)
+    lines = []
+    reader = threading.Thread(target=lambda: lines.extend(proc.stdout), daemon=True)
+    reader.start()
+    lis = Listener(dom, "late_clock")
+
+    def said(text, timeout):
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < timeout and not any(text in x for x in lines):
+            lis.spin(0.1)
+        return any(text in x for x in lines)
+
+    try:
+        assert said(expect, 60), lines
+        kind, topic = (Clock, "/clock") if params else (Odometry, "odom")
+        pub = lis.publisher(kind, topic)
+        for k in range(1, 200):  # 20 s at most (discovery on a loaded machine)
+            m = kind()
+            if params:
+                m.clock.nanosec = k * 20_000_000
+            else:
+                m.header.stamp.nanosec = k * 20_000_000
+                m.pose.pose.orientation.w = 1.0
+            pub.publish(m)
+            if said("the clock it follows is heard", 0.1):
+                break
+        assert said("the clock it follows is heard", 20), lines
+    finally:
+        lis.close()
+        proc.terminate()
+        proc.wait(timeout=30)
+        reader.join(timeout=10)
+    waits = [x for x in lines if "waiting" in x and expect in x]
+    assert waits and all("waiting 5 s" in x or "waiting 3" in x for x in waits), lines

@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import math
 import sys
+import time
 
 import numpy as np
 
@@ -49,6 +50,8 @@ from .common import header_ns, ns_to_stamp, seconds_to_stamp, spin_until_shutdow
 from .parameters import Spec, declare, spec_problem
 
 MAX_CATCH_UP = 25  # missed periods published late, in order (more: the latest only)
+SILENCE_WARN = 5.0  # s of wall time without the clock it follows before it says so
+SILENCE_REPEAT = 30.0  # s between repeats of that
 TURBULENCE = ("none", "dryden", "von_karman")
 
 
@@ -215,6 +218,13 @@ class ShipNode:
         if self.wind is not None or self.lockstep:
             node.create_subscription(Odometry, "odom", self._on_vehicle_odom, q)
         self.sim_time = bool(node.get_parameter("use_sim_time").value)
+        self._silent_since = time.monotonic()  # None once the clock it follows is heard
+        self._silence_said = None  # the quiet time of the last warning
+        if self.lockstep or self.sim_time:
+            from rclpy.clock import Clock as RclClock, ClockType
+
+            steady = RclClock(clock_type=ClockType.STEADY_TIME)
+            self._silence_timer = node.create_timer(1.0, self._check_silence, clock=steady)
         if self.lockstep:
             pass  # the vehicle's odom is the clock
         elif self.sim_time:
@@ -241,6 +251,32 @@ class ShipNode:
             seed=int(g["wind.seed"]),
         )
 
+    def _check_silence(self):
+        """Waiting for the clock it follows (the vehicle's odom in lockstep, /clock with
+        use_sim_time) says so after SILENCE_WARN s of wall time, and every SILENCE_REPEAT s."""
+        if self._silent_since is None:
+            self.node.destroy_timer(self._silence_timer)
+            return
+        quiet = time.monotonic() - self._silent_since
+        said = self._silence_said
+        if quiet < SILENCE_WARN or (said is not None and quiet - said < SILENCE_REPEAT):
+            return
+        self._silence_said = quiet
+        what = (
+            "no odom from the vehicle (lockstep: ship_node answers each odom, nothing before "
+            "the first): start sim_node"
+            if self.lockstep
+            else "no /clock (use_sim_time is true): start sim_node, or set use_sim_time:=false "
+            "to run on the wall clock"
+        )
+        self.node.get_logger().warning(f"waiting {quiet:.0f} s: {what}")
+
+    def _heard(self):
+        if self._silent_since is not None:
+            if self._silence_said is not None:
+                self.node.get_logger().info("the clock it follows is heard: publishing")
+            self._silent_since = None
+
     def _on_vehicle_odom(self, m):
         from .common import odom_to_state
 
@@ -248,6 +284,7 @@ class ShipNode:
         C = frames.quat_to_dcm(x[STATE.slice("quat")])
         self.vehicle = (x[STATE.slice("position")].copy(), C @ x[STATE.slice("velocity")])
         if self.lockstep:
+            self._heard()
             self._answer(header_ns(m))
 
     def _answer(self, t_ns):
@@ -285,6 +322,7 @@ class ShipNode:
 
     # -- time -----------------------------------------------------------------------------
     def _on_clock(self, msg):
+        self._heard()
         t = msg.clock.sec + 1e-9 * msg.clock.nanosec
         k = int(math.floor(t * self.rate + 1e-6))
         if k < self.last_k:  # sim time went back (a reset): start again from there
