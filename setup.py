@@ -16,8 +16,13 @@ setup(
         ("share/" + PACKAGE + "/config", glob("config/*.yaml")),
         ("share/" + PACKAGE + "/launch", glob("launch/*.launch.py")),
     ],
-    install_requires=["setuptools", "numpy", "scipy", "pyyaml", "numba"],
-    extras_require={"plots": ["matplotlib"], "bags": ["rosbags"]},
+    install_requires=["setuptools", "numpy", "scipy", "pyyaml", "numba", "gymnasium"],
+    # rl: tools/train_hover.py's learner (pins: requirements-rl.txt)
+    extras_require={
+        "plots": ["matplotlib"],
+        "bags": ["rosbags"],
+        "rl": ["stable-baselines3", "torch", "matplotlib"],
+    },
     zip_safe=True,
     maintainer="shroudfan_sim maintainers",
     maintainer_email="maintainers@shroudfan-sim.org",

@@ -15,7 +15,8 @@ MAX_FUNCTION_LINES = 120
 # the layers, bottom up: a package may import its own layer or those below, never above
 # (io: leaf utilities the model may use; model: the paper's physics; world: the environment
 # and measurement models; sim/control: the aircraft without ROS and its controllers;
-# scenarios/analysis: flights, campaigns and checks; cli/nodes: the two front ends)
+# scenarios/analysis/rl: flights, campaigns, checks and learning; cli/nodes: the two front
+# ends)
 LAYER = {
     "io": 0,
     "model": 1,
@@ -24,6 +25,7 @@ LAYER = {
     "control": 3,
     "scenarios": 4,
     "analysis": 4,
+    "rl": 4,  # Gymnasium environments over sim/'s engine and scenarios/' landing
     "cli": 5,
     "nodes": 5,
 }

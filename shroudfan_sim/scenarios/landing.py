@@ -292,7 +292,8 @@ class _Spots:
     plane: np.ndarray  # (T, N, GROUND.N) the deck plane through the spot
 
 
-def _spots(envs) -> _Spots:
+def spots_of(envs) -> _Spots:
+    """The spot motion of these environments at their control times, stacked (_Spots)."""
     def stack(name):
         return np.stack([getattr(ev.spot, name) for ev in envs], axis=1)
 
@@ -314,7 +315,7 @@ _POS, _GROUND = STATE.slice("position"), ENV.slice("ground")
 SEA_HEIGHT = 0.0  # m, ENU: the mean sea surface beyond the flight deck
 
 
-def _start(cases, envs, planes, veh, cfg):
+def start_batch(cases, envs, planes, veh, cfg):
     """The batch at t = 0 (``planes``: the deck planes then): each vehicle astern of its spot,
     moving with its ship, trimmed in the mean wind there; (X, E, the autopilot)."""
     n = len(cases)
@@ -337,10 +338,12 @@ def _start(cases, envs, planes, veh, cfg):
     return X, E, DeckLandingAutopilot(veh, regs, psi, start_rel, cfg)
 
 
-def _substeps(engine, mon, a, t, sub, Xa, Ua, Uc, Ea, Oa, fast, spot, phase, over):
+def fly_substeps(engine, mon, a, t, sub, Xa, Ua, Uc, Ea, Oa, fast, spot, phase, over):
     """The sub-steps of one control step of the vehicles ``a`` (their rows Xa, Ua, Ea, Oa,
     stepped in place by the engine toward the commands Uc): the touchdown monitor of the
-    ``fast`` ones at every sub-step, of all at the last; (its figures, not diverged)."""
+    ``fast`` ones at every sub-step, of all at the last; (its figures, not diverged).  ``t``
+    is the control step's start, one time for all or one per vehicle of ``a`` (rl/: each
+    sub-environment has its own clock)."""
     sp, sv, om, dC = spot
     live = np.ones(a.size, dtype=bool)
     every = np.arange(a.size)
@@ -354,8 +357,8 @@ def _substeps(engine, mon, a, t, sub, Xa, Ua, Uc, Ea, Oa, fast, spot, phase, ove
         if r.size:
             tj = (j + 1) * engine.dt
             res = mon.update_rows(
-                a[r], t + tj, Xa[r], sp[r] + tj * sv[r], sv[r], om[r], dC[r], Oa[r, cnf],
-                live[r], phase[r], over[r],
+                a[r], (t if np.ndim(t) == 0 else t[r]) + tj, Xa[r], sp[r] + tj * sv[r], sv[r],
+                om[r], dC[r], Oa[r, cnf], live[r], phase[r], over[r],
             )
     return res, live
 
@@ -382,8 +385,8 @@ def fly_batch(cases, vehicle=None, config=None, record=False, progress=None):
     times = np.arange(n_ctl + 1) / crate
     envs = [environment(c, cfg, times) for c in cases]
     wall0 = time.perf_counter()
-    spots = _spots(envs)
-    X, E, ap = _start(cases, envs, spots.plane[0], veh, cfg)
+    spots = spots_of(envs)
+    X, E, ap = start_batch(cases, envs, spots.plane[0], veh, cfg)
     noise = np.array([c.sensor_noise for c in cases], dtype=float)  # each case's scale
     sensor = DeckRelative(n=n, seed=[c.seed for c in cases], noise=noise)
     mon = TouchdownMonitor(veh, n, cfg)
@@ -423,7 +426,7 @@ def fly_batch(cases, vehicle=None, config=None, record=False, progress=None):
             t, X, rel_ned, spot_vel, spots.tilt[k].copy(), spots.yaw[k].copy(), wow, hr
         )
         Ua, Oa = U[a], OUTS[a]
-        res, live = _substeps(
+        res, live = fly_substeps(
             engine, mon, a, t, sub, Xa, Ua, U_cmd[a], Ea, Oa, np.flatnonzero(near[a]),
             spot_a, ap.phase[a], over,
         )

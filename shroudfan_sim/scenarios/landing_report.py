@@ -133,6 +133,7 @@ class TouchdownMonitor:
     )
 
     def __init__(self, vehicle, n, cfg):
+        self.vehicle = vehicle
         self.cfg = cfg
         self.W = vehicle.params.values["mass.weight"]
         # the gear's limit load (N): its limit load factor x the weight (the module's docstring)
@@ -168,6 +169,15 @@ class TouchdownMonitor:
         self.max_tilt_all = np.zeros(n)  # largest tilt from the deck normal, flying or not
         self.t_inverted = np.full(n, np.nan)  # when it first turned over (tilt beyond 90 deg)
 
+    def reset_rows(self, rows):
+        """Vehicles ``rows`` (indices) back to their state before the first step (a new
+        landing in their place: rl/'s autoreset)."""
+        fresh = TouchdownMonitor(self.vehicle, len(rows), self.cfg)
+        for name, value in vars(fresh).items():
+            mine = getattr(self, name)
+            if isinstance(value, np.ndarray) and value.shape[:1] == (len(rows),):
+                mine[rows] = value
+
     def relative(self, X, spot_pos, spot_vel, omega, deck_C):
         """Per vehicle: c.g. position in the deck frame, velocity relative to the deck point
         under it (deck frame), body -> deck matrix, lowest gear and rim heights over the deck."""
@@ -194,8 +204,10 @@ class TouchdownMonitor:
     def update_rows(
         self, rows, t, X, spot_pos, spot_vel, omega, deck_C, contact_force, active, phase, over
     ):
-        """update() of the vehicles ``rows`` (indices) alone, the arguments being theirs;
+        """update() of the vehicles ``rows`` (indices) alone, the arguments being theirs (t:
+        one time, or one per row: rl/'s sub-environments each keep their own clock);
         (r_d, v_d, Crel, gear_h, rim_h) of those rows."""
+        t = np.broadcast_to(np.asarray(t, dtype=float), np.shape(rows))
         r_d, v_d, Crel, gear_h, rim_h = self.relative(X, spot_pos, spot_vel, omega, deck_C)
         live = active & ~self.done[rows]
         tilt = tilt_from_dcm(Crel)
@@ -203,7 +215,7 @@ class TouchdownMonitor:
             i = rows[live]
             self.max_tilt_all[i] = np.maximum(self.max_tilt_all[i], tilt[live])
             turned = live & (tilt > 0.5 * math.pi) & ~np.isfinite(self.t_inverted[rows])
-            self.t_inverted[rows[turned]] = t
+            self.t_inverted[rows[turned]] = t[turned]
         sea = live & ~over & (-X[:, STATE.I.position_d] < 0.5)
         if np.any(sea):
             self.ditched[rows[sea]] = True
@@ -228,7 +240,7 @@ class TouchdownMonitor:
         if np.any(new):
             i = rows[new]
             self.touch[i] = True
-            self.t_td[i] = t
+            self.t_td[i] = t[new]
             self.sink[i] = v_d[new, 2]
             self.lateral[i] = np.hypot(v_d[new, 0], v_d[new, 1])
             self.pos_err[i] = np.hypot(r_d[new, 0], r_d[new, 1])
@@ -243,7 +255,7 @@ class TouchdownMonitor:
             self.bounces[i] += (up & ~self.airborne[i]).astype(int)
             self.airborne[i] = up
             self.bounce[i] = np.maximum(self.bounce[i], g)
-            age = t - self.t_td[i]
+            age = t[on] - self.t_td[i]
             sp = self.settle_pos[i]
             rd = r_d[on]
             start = (age >= 0.5) & ~np.isfinite(sp[:, 0])

@@ -102,11 +102,13 @@ class FlightDeck:
 
 
 def sample_wind(E, X, t, winds):
-    """The wind rows of E at time t: each vehicle's source (world.wind: ``velocity(t,
+    """The wind rows of E at time t (one time, or one per vehicle: rl/'s sub-environments
+    each keep their own clock): each vehicle's source (world.wind: ``velocity(t,
     position_ned, velocity_ned)``) at its position and inertial velocity."""
     Cb = quat_to_dcm_batch(X[:, _QUAT])  # body -> NED
+    one = np.ndim(t) == 0
     for j, w in enumerate(winds):
-        E[j, _WIND] = w.velocity(t, X[j, _POS], Cb[j] @ X[j, _VEL])
+        E[j, _WIND] = w.velocity(t if one else t[j], X[j, _POS], Cb[j] @ X[j, _VEL])
 
 
 @dataclass
@@ -123,15 +125,17 @@ class Health:
 class Engine:
     """The stepper of one vehicle type at a fixed step ``dt``: ``step`` advances N rows in
     place (X (N, STATE.N), U (N, 4) the actuator positions, E (N, ENV.N), OUT (N, OUT.N));
-    each step in ``substeps`` RK4 steps of dt / substeps."""
+    each step in ``substeps`` RK4 steps of dt / substeps; ``parallel``: the rows spread over
+    the cores (dynamics.step_batch_parallel: the same results, bit for bit)."""
 
-    def __init__(self, vehicle, dt, P=None, substeps=1):
+    def __init__(self, vehicle, dt, P=None, substeps=1, parallel=False):
         v = vehicle.params.values
         self.P = np.asarray(vehicle.P if P is None else P, dtype=float)
         self.dt = float(dt)
         if int(substeps) < 1:
             raise ValueError(f"substeps must be >= 1, got {substeps!r}")
         self.substeps = int(substeps)
+        self.kernel = dynamics.step_batch_parallel if parallel else dynamics.step_batch
         rate = np.asarray(v["controls.rate_limit"], dtype=float)
         self.du_lo, self.du_hi = -rate * self.dt, rate * self.dt
         lim = vehicle.params.control_limits
@@ -157,7 +161,7 @@ class Engine:
         n = 1 if self.actuate(U, U_cmd) else int(k)
         X_good = X.copy()
         m = self.substeps
-        dynamics.step_batch(X, U, E, self.P, self.dt / m if m > 1 else self.dt, n * m, OUT)
+        self.kernel(X, U, E, self.P, self.dt / m if m > 1 else self.dt, n * m, OUT)
         return n, self.check(X, OUT, X_good)
 
     def check(self, X, OUT, X_good=None):

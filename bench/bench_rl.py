@@ -1,0 +1,93 @@
+#!/usr/bin/env python3
+"""Throughput of rl/'s vector environments: env-steps per second (one env-step = one
+sub-environment advanced by one control period).  Prints figures; asserts nothing.
+
+    python bench/bench_rl.py [--sizes 1,64,1024] [--seconds 10] [--task landing|hover]
+                             [--observe sensors|state] [--control-period 0.02]
+                             [--profile N]
+
+The landing task's world is on: ShroudfanDeckLanding-v0's defaults (sea state 4, wind over
+the deck 10 m/s from ahead with Dryden turbulence and the hangar's air-wake, the campaign's
+dispersions, the sensor models), a control period of 0.02 s = 8 integration steps of
+400 Hz RK4.  Actions: uniform random in [-1, 1] (gymnasium's action_space.sample), so the
+sub-environments end and autoreset at their own times and the reset cost is in the figure.
+
+Figures per N: the time of the first reset (every sub-environment builds its ship, wind,
+sensors and start), then env-steps/s over about --seconds of stepping, measured by
+gymnasium.utils.performance.benchmark_vector_step (which counts the NEXT_STEP autoreset
+steps as no env-steps).  --profile N: a cProfile of N sub-environments' steps by function.
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import io
+import os
+import pstats
+import sys
+import time
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+
+import gymnasium as gym  # noqa: E402
+from gymnasium.utils.performance import benchmark_vector_step  # noqa: E402
+
+import shroudfan_sim.rl as rl  # noqa: E402
+
+
+def make(task, n, observe, period):
+    env_id = rl.LANDING_ID if task == "landing" else rl.HOVER_ID
+    return gym.make_vec(env_id, num_envs=n, observe=observe, control_period=period)
+
+
+def throughput(task, n, seconds, observe, period):
+    vec = make(task, n, observe, period)
+    t0 = time.perf_counter()
+    vec.reset(seed=0)
+    t_reset = time.perf_counter() - t0
+    rate = benchmark_vector_step(vec, target_duration=seconds, seed=0)
+    vec.close()
+    return t_reset, rate
+
+
+def profile(task, n, observe, period, steps=20):
+    vec = make(task, n, observe, period)
+    vec.reset(seed=0)
+    vec.action_space.seed(0)
+    vec.step(vec.action_space.sample())
+    prof = cProfile.Profile()
+    prof.enable()
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        vec.step(vec.action_space.sample())
+    wall = time.perf_counter() - t0
+    prof.disable()
+    s = io.StringIO()
+    pstats.Stats(prof, stream=s).sort_stats("tottime").print_stats(25)
+    print(f"profile: {steps} steps of N = {n}: {wall:.2f} s, {steps * n / wall:,.0f} "
+          "env-steps/s under the profiler")
+    print(s.getvalue())
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", default="1,64,1024")
+    ap.add_argument("--seconds", type=float, default=10.0)
+    ap.add_argument("--task", choices=("landing", "hover"), default="landing")
+    ap.add_argument("--observe", choices=("sensors", "state"), default="sensors")
+    ap.add_argument("--control-period", type=float, default=0.02)
+    ap.add_argument("--profile", type=int, default=0)
+    a = ap.parse_args(argv)
+    print(f"task {a.task}, observe {a.observe}, control period {a.control_period:g} s, "
+          f"{os.cpu_count()} cores")
+    print(f"{'N':>6} {'first reset s':>14} {'env-steps/s':>12}")
+    for n in (int(x) for x in a.sizes.split(",") if x):
+        t_reset, rate = throughput(a.task, n, a.seconds, a.observe, a.control_period)
+        print(f"{n:>6} {t_reset:>14.2f} {rate:>12,.0f}", flush=True)
+    if a.profile:
+        profile(a.task, a.profile, a.observe, a.control_period)
+
+
+if __name__ == "__main__":
+    main()
