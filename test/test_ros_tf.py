@@ -197,3 +197,15 @@ def test_ship_node_tf_is_its_ship_odom_and_deck_pose():
             assert rot(t.rotation) == pytest.approx(rot(p.orientation), abs=1e-12)
             n += 1
         assert n > 10, child
+
+
+def test_frame_prefix_rules():
+    from shroudfan_sim.nodes.tf_frames import prefixed, resolve_prefix
+
+    assert resolve_prefix("auto", "/uav1") == "uav1/"
+    assert resolve_prefix("auto", "/fleet/uav1") == "fleet/uav1/"
+    assert resolve_prefix("auto", "/") == ""
+    assert resolve_prefix("", "/uav1") == ""  # plain names under a namespace
+    assert resolve_prefix("red/", "/") == "red/"
+    assert prefixed("uav1/", "base_link") == "uav1/base_link"
+    assert prefixed("uav1/", "uav1/base_link") == "uav1/base_link"  # given in full: kept
