@@ -54,9 +54,9 @@ class ReferenceAutopilot:
             f.cfg["touchdown.weight_on_wheels"] * f.vehicle.params.values["mass.weight"]
         )
         hr = f.OUT[:1, OUT.I.h_over_r] if k > 0 else np.full(1, np.nan)
+        j = k - int(f.k0[0])  # in the row's chunk of spot motion
         u = ap.command(
-            t, X, rel, f.spot_vel[:1].copy(), f.tilt[:1, k].copy(),
-            f.yaw[:1, k].copy(), wow, hr,
+            t, X, rel, f.spot_vel[:1].copy(), f.tilt[:1, j].copy(), f.yaw[:1, j].copy(), wow, hr
         )
         return controls_to_action(u, f.u_trim[:1], f.lo, f.hi)[0]
 

@@ -57,10 +57,18 @@ def _integrate_plain(engine, sub, X, U, u_cmd, E, OUT, rows):
     return diverged
 
 
+class _Spot:
+    """A ship's spot motion (world.deck_state.DeckState) as landing.spots_of reads it."""
+
+    def __init__(self, spot):
+        self.spot = spot
+
+
 class HoverFlight(BatchFlight):
     """Hover hold in ground effect.  Reward per control step (docs/rl.md, "Hover"):
-    ALIVE - (|dp| / P_SCALE)^2 - W_SPEED |v|^2 - (tilt / TILT_SCALE)^2 - W_RATE |omega|^2
-    - W_ACTION |a|^2 / 4; CRASH once on a termination."""
+    ALIVE (1 - min(1, c)) with the cost c = (|dp| / P_SCALE)^2 + W_SPEED |v|^2
+    + (tilt / TILT_SCALE)^2 + W_RATE |omega|^2 + W_ACTION |a|^2 / 4 (each step alive is worth
+    0 to ALIVE, so ending early never pays); CRASH once on a termination."""
 
     ALIVE = 1.0
     P_SCALE = 0.5  # m
@@ -127,14 +135,14 @@ class HoverFlight(BatchFlight):
         tilt = tilt_from_dcm(C)
         w = X[:, _RATES]
         dist2 = np.einsum("ni,ni->n", dp, dp)
-        reward = (
-            self.ALIVE
-            - dist2 / self.P_SCALE**2
-            - self.W_SPEED * np.einsum("ni,ni->n", v, v)
-            - (tilt / self.TILT_SCALE) ** 2
-            - self.W_RATE * np.einsum("ni,ni->n", w, w)
-            - self.W_ACTION * np.einsum("ni,ni->n", actions, actions) / 4.0
+        cost = (
+            dist2 / self.P_SCALE**2
+            + self.W_SPEED * np.einsum("ni,ni->n", v, v)
+            + (tilt / self.TILT_SCALE) ** 2
+            + self.W_RATE * np.einsum("ni,ni->n", w, w)
+            + self.W_ACTION * np.einsum("ni,ni->n", actions, actions) / 4.0
         )
+        reward = self.ALIVE * (1.0 - np.minimum(cost, 1.0))
         touched = self.OUT[rows, OUT.I.contact_normal_force] > 0.0
         terminated = (
             diverged | touched | (tilt > self.TILT_LIMIT) | (dist2 > self.BOX**2)
@@ -151,6 +159,7 @@ class LandingFlight(BatchFlight):
     lowest foot over the deck) (potential-based shaping), - W_TILT tilt^2 - W_RATE |omega|^2
     - W_ACTION |a|^2 / 4; on a termination PASS or FAIL by the landing report."""
 
+    CHUNK = 50  # control steps of spot motion computed at a time (world.ship: ~60 us each)
     W_PROGRESS = 10.0  # 1/m
     W_TILT = 1.0  # 1/rad^2, tilt from the deck normal
     W_RATE = 0.1  # 1/(rad/s)^2
@@ -178,8 +187,7 @@ class LandingFlight(BatchFlight):
         self.wod_directions = tuple(float(s) for s in np.atleast_1d(wod_directions))
         self.dispersions = campaign.load_dispersions() if dispersions else None
         self.max_steps = int(math.ceil(float(max_time) / self.control_period - 1e-9))
-        self.times = np.arange(self.max_steps + 1) / self.control_rate
-        T = self.max_steps + 1
+        T = self.CHUNK + 1  # the spot motion of a row's next CHUNK control steps
         self.plane = np.zeros((n, T, GROUND.N))
         self.quat = np.zeros((n, T, 4))
         self.omega = np.zeros((n, T, 3))
@@ -188,7 +196,9 @@ class LandingFlight(BatchFlight):
         self.E = np.zeros((n, ENV.N))
         self.mon = landing.TouchdownMonitor(self.vehicle, n, cfg)
         self.deck = None  # engine.FlightDeck of the ship (one design: the first episode's)
+        self.k0 = np.zeros(n, dtype=np.int64)  # the control step of each row's chunk start
         self.winds = [None] * n
+        self.ships = [None] * n
         self.cases = [None] * n
         self.autopilots = [None] * n  # the reference autopilot of each episode (rl/evaluate)
         self.over = np.ones(n, dtype=bool)
@@ -216,22 +226,34 @@ class LandingFlight(BatchFlight):
 
     def _episode(self, i, rng, options):
         case = options.get("case") or self.draw_case(rng)
-        ev = landing.environment(case, self.cfg, self.times)
+        ev = landing.environment(case, self.cfg, self._chunk_times(0))
         sp = landing.spots_of([ev])
         X0, E0, ap = landing.start_batch([case], [ev], sp.plane[0], self.vehicle, self.cfg)
         self.X[i], self.E[i] = X0[0], E0[0]
         self.U[i] = self.u_trim[i] = ap.U[0]
-        self.plane[i], self.quat[i], self.omega[i] = sp.plane[:, 0], sp.quat[:, 0], sp.omega[:, 0]
-        self.tilt[i], self.yaw[i] = sp.tilt[:, 0], sp.yaw[:, 0]
+        self._keep(i, 0, sp)
         if self.deck is None:
             self.deck = FlightDeck.of_ship(ev.ship, landing.SEA_HEIGHT)
         self.winds[i], self.cases[i], self.autopilots[i] = ev.wind, case, ap
+        self.ships[i] = ev.ship
         self.suites[i] = self.new_sensors(case.seed, noise=case.sensor_noise)
         self.mon.reset_rows([i])
         self.near[i] = True
 
+    def _chunk_times(self, k0):
+        return (k0 + np.arange(self.CHUNK + 1)) / self.control_rate
+
+    def _keep(self, i, k0, sp):
+        """Row i's spot motion from control step k0 on (landing.spots_of's arrays)."""
+        self.k0[i] = k0
+        self.plane[i], self.quat[i], self.omega[i] = sp.plane[:, 0], sp.quat[:, 0], sp.omega[:, 0]
+        self.tilt[i], self.yaw[i] = sp.tilt[:, 0], sp.yaw[:, 0]
+
     def _world(self, rows, t):
-        k = self.k[rows]
+        for i in rows[self.k[rows] - self.k0[rows] > self.CHUNK]:  # the next chunk's motion
+            k0 = int(self.k[i])
+            self._keep(i, k0, landing.spots_of([_Spot(self.ships[i].spot(self._chunk_times(k0)))]))
+        k = self.k[rows] - self.k0[rows]
         plane = self.plane[rows, k]
         self.spot_pos[rows], self.spot_vel[rows] = plane[:, _GPOINT], plane[:, _GVEL]
         self.spot_quat[rows] = self.quat[rows, k]
@@ -243,7 +265,7 @@ class LandingFlight(BatchFlight):
         self.E[rows], self.over[rows] = Ea, over
 
     def _spot(self, rows):
-        k = self.k[rows]
+        k = self.k[rows] - self.k0[rows]
         C = quat_to_dcm_batch(self.spot_quat[rows])
         return self.spot_pos[rows], self.spot_vel[rows], self.omega[rows, k], C
 
