@@ -61,7 +61,11 @@ def _twice(tmp_path, args, salt, timeout):
 
 
 def _same_bags(a, b):
-    ma, mb = bag_messages(a), bag_messages(b)
+    """The same messages, topic by topic in order, stamp by stamp: between topics the order
+    of one stamp's messages is that of their arrival (sim_node records the inputs of
+    different participants, controls from the autopilot and wind from ship_node, as they
+    come)."""
+    ma, mb = (sorted(bag_messages(x), key=lambda m: (m[2], m[0])) for x in (a, b))
     assert len(ma) == len(mb), (len(ma), len(mb))
     for x, y in zip(ma, mb):
         assert x == y, (x[:3], y[:3])

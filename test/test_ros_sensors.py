@@ -183,3 +183,34 @@ def test_each_sensor_off_by_its_parameter_and_the_rest_in_the_bag(tmp_path):
     assert counts.get("/range", 0) > 40 and counts.get("/deck_relative", 0) > 10
     assert "/imu" not in counts and "/fix" not in counts
     assert last.header.frame_id == "deck" and last.pose.position.z == pytest.approx(3.0, abs=0.2)
+
+
+@pytest.mark.serial  # wall-clock timing
+def test_imu_samples_arrive_at_their_own_times_not_in_pairs():
+    """At real time each message goes when the wall clock reaches its time (nodes/outbox.py):
+    the state of t at t, an IMU sample at its sample time plus its 2.5 ms latency.  Before,
+    a publish period's messages all went at its start: 36 % of the 200 Hz IMU's arrivals
+    came under 1 ms after the previous one (pairs at the 100 Hz tick), and an IMU sample
+    arrived 7.9 ms after the odom of its stamp instead of 2.5 ms."""
+    import time
+
+    params = [("command_timeout", 0.0), ("initial.h_over_r", 4.0)]
+    with node_and_listener("sim_node", domain_id(1330), params) as (proc, lis):
+        got = {"imu": [], "odom": []}
+        for name, kind in (("imu", Imu), ("odom", Odometry)):
+            lis.node.create_subscription(
+                kind,
+                name,
+                lambda m, n=name: got[n].append((time.monotonic(), stamp(m))),
+                200,
+            )
+        assert lis.spin_until(lambda: len(got["imu"]) > 50, 60), stop(proc)
+        for v in got.values():
+            v.clear()
+        lis.spin(4.0)
+    imu, odom = np.array(got["imu"]), np.array(got["odom"])
+    assert len(imu) > 600, len(imu)
+    pairs = np.mean(np.diff(imu[:, 0]) < 0.001)
+    lag = np.median(imu[:, 0] - imu[:, 1]) - np.median(odom[:, 0] - odom[:, 1])
+    assert pairs < 0.15, pairs
+    assert lag == pytest.approx(CFG["imu.latency"], abs=0.002), lag

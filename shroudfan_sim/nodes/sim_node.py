@@ -68,6 +68,7 @@ from .parameters import declare
 from .sim_diagnostics import diagnostic_array
 from .sim_parameters import PARAMETERS, check_value
 from .sim_sensors import SensorTopics
+from .outbox import Outbox
 from .tf_frames import VehicleTf, prefixed, resolve_prefix, sensor_frame_ids
 from .wire import record_message
 
@@ -210,6 +211,8 @@ class SimNode:
         node.add_post_set_parameters_callback(self._after_set_parameters)
         self._make_wire(g)
         self.pacer = Pacer(g["real_time_factor"], self.core.t)
+        self.outbox = Outbox(self.pacer, self._wake)
+        self._hold_publishers()
         self._last_diag_wall = 0.0
         self._overruns_seen = 0
         self._last_idle_pub = 0.0
@@ -219,6 +222,18 @@ class SimNode:
         # sim time that /clock runs ahead of the frozen state after a divergence
         self.clock_offset = 0.0
         self._diverged_wall = None
+
+    def _hold_publishers(self):
+        """The periodic publications through the Outbox (each at its own sim time)."""
+        hold = self.outbox.wrap
+        self.pub_odom = hold(self.pub_odom)
+        self.pub_wrench = {k: hold(p) for k, p in self.pub_wrench.items()}
+        self.pub_inflow = hold(self.pub_inflow)
+        self.pub_wind = hold(self.pub_wind)
+        if self.pub_clock is not None:
+            self.pub_clock = hold(self.pub_clock)
+        self.sensors.pub = {k: hold(p) for k, p in self.sensors.pub.items()}
+        self.tf.pub = hold(self.tf.pub)
 
     def _make_wire(self, g):
         """The periodic messages, serialised once and packed in place (see wire.py), the
@@ -415,6 +430,7 @@ class SimNode:
             self.pacer.restart(self.core.t)
             self.clock_offset = 0.0
             self._diverged_wall = None
+            self.outbox.clear()  # the held messages of the run before
             self._publish_now = True
         response.success = True
         response.message = "reset to the initial condition" + (" (still paused)" if paused else "")
@@ -519,7 +535,9 @@ class SimNode:
         t_ns = int(round(self.core.t * 1e9))
         measurements = self.core.pop_sensors()
         self._latest_sensors.update({k: v[-1:] for k, v in measurements.items() if v})
-        self.sensors.publish(measurements, self._matched, self.recorder, self.topic, t_ns)
+        self.sensors.publish(
+            measurements, self._matched, self.recorder, self.topic, t_ns, at=self.outbox.at
+        )
 
     def repeat(self):
         """The state again, with each sensor's latest sample delivered (unrecorded): what a
@@ -565,6 +583,7 @@ class SimNode:
             self.publish()
             self.publish_diagnostics(force=True)
         while not should_stop():
+            self.outbox.flush()
             with self.lock:
                 lockstep = self.cfg["lockstep"]
                 # in lockstep the real-time factor is a ceiling (a wait is not caught up),
@@ -575,10 +594,25 @@ class SimNode:
                 t = self.core.t
                 self.publish_diagnostics()
             if moved and not lockstep:
+                self._deliver_until(t, should_stop)
                 self.pacer.wait(t, period, should_stop)
             elif not moved and self._idle(left):
                 self.exit_code = 3
+                break
+        self.outbox.flush(everything=True)
+
+    def _deliver_until(self, sim_time, should_stop):
+        """Publish the held messages as they fall due until ``sim_time`` is due (the pacer's
+        wait then does the accounting)."""
+        target = self.pacer.due(sim_time)
+        while target is not None and not should_stop():
+            now = self.pacer.clock()
+            wait = min(target - now, self.outbox.due_in())
+            if target - now <= 0.0:
                 return
+            if wait > 0.0:
+                time.sleep(min(wait, 0.05))
+            self.outbox.flush()
 
     def _advance(self):
         """One publish period of integration (in lockstep only once its inputs are held),
@@ -592,8 +626,12 @@ class SimNode:
                 self._publish_now = False
                 self.publish()
             return False
+        # each sample at its delivery time, the state of t at t (Outbox; at once when running
+        # as fast as possible)
         self.publish_sensors()
+        self.outbox.at(c.t + self.clock_offset)
         self.publish()
+        self.outbox.at(None)
         if c.diverged and not was:
             self.node.get_logger().error(
                 f"state diverged at t = {c.t:.3f} s: {c.diverged_reason}; "
@@ -641,7 +679,8 @@ class SimNode:
                     + f" (lockstep_timeout {limit:g} s): the simulation stops"
                 )
                 return True
-        self._wake.wait(min(0.02, max(due_in, 0.0005)))  # an input, or the pace's next period
+        # an input, the pace's next period, or a held message due
+        self._wake.wait(min(0.02, max(min(due_in, self.outbox.due_in()), 0.0005)))
         return False
 
     def close(self):

@@ -31,7 +31,7 @@ class SensorTopics:
         from geometry_msgs.msg import PoseStamped
         from sensor_msgs.msg import Imu, NavSatFix, Range
 
-        self.pub, self.msg = {}, {}
+        self.pub, self.msg, self.latency = {}, {}, {}
         if suite is None:
             return
         kinds = {"imu": Imu, "range": Range, "fix": NavSatFix, "deck_relative": PoseStamped}
@@ -41,6 +41,7 @@ class SensorTopics:
                 m = kinds[name]()
                 m.header.frame_id = frame_ids[name]
                 self.msg[name] = m
+        self.latency = {name: float(suite[name].latency) for name in self.pub}
         self._fill_constants(suite)
 
     def _fill_constants(self, suite):
@@ -97,10 +98,11 @@ class SensorTopics:
             o.w, o.x, o.y, o.z = float(qd[0]), float(qd[1]), float(qd[2]), float(qd[3])
         return m
 
-    def publish(self, measurements, matched, recorder, topics, t_ns):
+    def publish(self, measurements, matched, recorder, topics, t_ns, at=None):
         """The measurements ({sensor: [measurement]}) to the subscribed topics (``matched``:
         {publisher: has subscribers}) and to the recorder (None: none), as ``topics`` name
-        them, recorded at ``t_ns``."""
+        them, recorded at ``t_ns``; ``at(t)`` (nodes.outbox.Outbox.at) is told each
+        sample's delivery time, its sample time plus the sensor's latency, before it goes."""
         for name, msgs in measurements.items():
             pub = self.pub[name]
             live = matched.get(pub, True)
@@ -111,6 +113,8 @@ class SensorTopics:
                 if m is None:
                     continue
                 if live:
+                    if at is not None:
+                        at(float(meas[0]) + self.latency[name])
                     pub.publish(m)
                 if recorder is not None:
                     record_message(recorder, topics[name], m, t_ns)
