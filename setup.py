@@ -14,11 +14,13 @@ setup(
         ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
         ("share/" + PACKAGE, ["package.xml", "LICENSE"]),
         ("share/" + PACKAGE + "/config", glob("config/*.yaml")),
+        ("share/" + PACKAGE + "/config/ardupilot", glob("config/ardupilot/*.parm")),
         ("share/" + PACKAGE + "/launch", glob("launch/*.launch.py")),
     ],
     install_requires=["setuptools", "numpy", "scipy", "pyyaml", "numba", "gymnasium"],
     # rl: tools/train_hover.py's learner (pins: requirements-rl.txt)
     extras_require={
+        "ardupilot": ["pymavlink"],
         "plots": ["matplotlib"],
         "bags": ["rosbags"],
         "rl": ["stable-baselines3", "torch", "matplotlib"],

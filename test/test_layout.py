@@ -26,6 +26,7 @@ LAYER = {
     "scenarios": 4,
     "analysis": 4,
     "rl": 4,  # Gymnasium environments over sim/'s engine and scenarios/' landing
+    "ardupilot": 4,  # ArduPilot SITL over JSON: sim/'s SimCore, scenarios/' landing report
     "cli": 5,
     "nodes": 5,
 }

@@ -8,6 +8,7 @@ import os
 import sys
 
 from ..model.params import ParameterError
+from .ardupilot_commands import add_ardupilot
 from .args import CliError, Parser
 from .landing_commands import add_campaign, add_land
 from .model_commands import (
@@ -34,6 +35,7 @@ def build_parser():
     add_identify(sub)
     add_conformance(sub)
     add_campaign(sub)
+    add_ardupilot(sub)
     return ap
 
 

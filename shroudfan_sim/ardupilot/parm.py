@@ -1,0 +1,39 @@
+"""ArduPilot parameter files (``NAME VALUE`` a line, ``#`` comments; the format of
+ArduPilot's Tools/autotest/default_params/*.parm and of MAVProxy's ``param save``)."""
+
+from __future__ import annotations
+
+import math
+import os
+
+from ..model.schema import ParameterError, config_file
+
+DEFAULT_PARM = os.path.join("ardupilot", "shroudfan.parm")
+
+
+def default_parm_path():
+    """config/ardupilot/shroudfan.parm (source tree or install)."""
+    return config_file(DEFAULT_PARM)
+
+
+def read_parm(path=None) -> dict:
+    """{NAME: float} of a .parm file (default: config/ardupilot/shroudfan.parm); a line that is
+    not ``NAME VALUE`` (a comma also separates them, as MAVProxy writes) is a ParameterError
+    naming the file and line."""
+    path = path or default_parm_path()
+    out = {}
+    with open(path, encoding="utf-8") as f:
+        for n, line in enumerate(f, 1):
+            text = line.split("#", 1)[0].replace(",", " ").split()
+            if not text:
+                continue
+            if len(text) != 2:
+                raise ParameterError(f"{path}:{n}: expected 'NAME VALUE', got {line.strip()!r}")
+            try:
+                value = float(text[1])
+            except ValueError:
+                raise ParameterError(f"{path}:{n}: {text[0]} is not a number: {text[1]!r}")
+            if not math.isfinite(value):
+                raise ParameterError(f"{path}:{n}: {text[0]} is not finite")
+            out[text[0].upper()] = value
+    return out

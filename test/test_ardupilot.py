@@ -1,0 +1,157 @@
+"""The ArduPilot bridge (shroudfan_sim/ardupilot): the servo packets, the PWM -> controls
+mapping against ArduPilot's mixer, the lockstep frame bookkeeping, the JSON state; and the real
+SITL binary (../shared/ardupilot/arducopter-heli or $SHROUDFAN_ARDUPILOT_SITL) flying the
+circuit, checked from the simulator's states."""
+
+import json
+import math
+import os
+
+import numpy as np
+import pytest
+
+from shroudfan_sim.ardupilot import bridge as br
+from shroudfan_sim.ardupilot import mixing
+from shroudfan_sim.ardupilot.flight import Plan, circuit, flat_ground_core
+from shroudfan_sim.ardupilot.parm import read_parm
+from shroudfan_sim.ardupilot.sitl import ENV_BINARY, sitl_binary
+from shroudfan_sim.model.schema import ParameterError
+
+PARM = read_parm()
+
+
+def test_packet_forms():
+    pwm = list(range(1000, 1016))
+    rate, frame, got = br.decode(br.encode(400, 7, pwm))
+    assert (rate, frame, list(got)) == (400, 7, pwm)
+    data = br.encode(400, 8, list(range(1000, 1032)))
+    assert len(data) == 72
+    assert list(br.decode(data)[2]) == list(range(1000, 1032))
+    assert br.decode(b"\x00" * 40) is None  # wrong magic
+    assert br.decode(br.encode(400, 7, pwm)[:-1]) is None  # wrong length
+
+
+@pytest.mark.parametrize("kind", [mixing.H3_120, mixing.H1, mixing.H3_140, mixing.H3])
+@pytest.mark.parametrize("flip", [False, True])
+def test_swashplate_inverse_is_ardupilots_mixer(kind, flip):
+    p = dict(mixing.DEFAULTS, H_SW_TYPE=kind, H_SW_PHANG=7.0, H_SW_COL_DIR=int(flip),
+             H_SW_H3_SV1_POS=-70.0, SERVO1_TRIM=1520.0, SERVO3_REVERSED=int(flip))
+    sw = mixing.swashplate(p, 1)
+    for roll, pitch, coll in [(0.0, 0.0, 0.5), (0.3, -0.2, 0.6), (-0.25, 0.2, 0.4)]:
+        got = sw.inverse(sw.forward(roll, pitch, coll))
+        # PWM is whole microseconds (ArduPilot truncates): 1 us in 500 of the servo's half throw
+        assert np.allclose(got, (roll, pitch, coll), atol=0.006), (got, roll, pitch, coll)
+
+
+def test_controls_of_the_parameter_file():
+    veh_limits = np.array([[-0.26, 0.26], [-0.26, 0.26], [-0.035, 0.45], [-0.087, 0.087]])
+    cm = mixing.ControlMap(PARM, veh_limits)
+    cyc = PARM["H_CYC_MAX"] / 4500.0
+    dcp = PARM["H_DCP_SCALER"]
+    lo, hi = math.radians(PARM["H_COL_ANG_MIN"]), math.radians(PARM["H_COL_ANG_MAX"])
+    throw = (PARM["H_COL_MAX"] - PARM["H_COL_MIN"]) / 1000.0
+    for roll, pitch, f, yaw in [(0, 0, 0.54, 0), (0.5, -0.3, 0.6, 0.4), (-0.2, 0.7, 0.3, -1.0)]:
+        u, rsc = cm.controls(cm.pwm(roll * cyc, pitch * cyc, f, yaw * cyc))
+        dtheta = 0.45 * dcp * yaw * cyc / throw * (hi - lo)  # each rotor's change
+        want = [roll * 0.26, pitch * 0.26, lo + f * (hi - lo), dtheta]
+        assert np.allclose(u, want, atol=0.004), (u, want)
+        assert rsc == pytest.approx(PARM["H_RSC_SETPOINT"] / 100.0)
+    # full yaw is the vehicle's full differential collective (the file's H_DCP_SCALER reason)
+    u, _ = cm.controls(cm.pwm(0, 0, 0.54, cyc))
+    assert u[3] == pytest.approx(0.087, abs=0.003)
+    # rotors not run up: no thrust, whatever the swashplates say
+    pwm = cm.pwm(0.0, 0.0, 0.9, 0.0)
+    pwm[mixing.RSC_CHANNEL - 1] = 1100
+    u, rsc = cm.controls(pwm)
+    assert rsc == 0.0 and u[2] == pytest.approx(math.radians(PARM["H_COL_ZERO_THRST"]))
+
+
+def test_control_map_refuses_other_frames():
+    with pytest.raises(ParameterError, match="FRAME_CLASS 11"):
+        mixing.ControlMap(dict(PARM, H_DUAL_MODE=0), np.zeros((4, 2)))
+    with pytest.raises(ParameterError, match="servo 8"):
+        mixing.ControlMap(dict(PARM, H_SW2_TYPE=mixing.H4_90), np.zeros((4, 2)))
+
+
+def test_lockstep_counts_repeated_and_lost_frames():
+    ls = br.Lockstep()
+    assert ls.frames(400, 100) == 0
+    assert ls.frames(400, 101) == 1
+    assert ls.frames(400, 101) == 0 and ls.counters.repeated == 1
+    assert ls.frames(400, 105) == 4 and ls.counters.lost == 3
+    assert ls.time(0.005) == pytest.approx(0.025)  # the frame count drives time
+    assert ls.frames(380, 106) == 1  # ArduPilot's adapted rate field changes nothing
+    assert ls.frames(400, 3) == -1 and ls.counters.restarts == 1  # SITL restarted
+
+
+def _bridge():
+    log = []
+
+    class Log:
+        def write(self, text):
+            log.append(text)
+
+        def flush(self):
+            pass
+
+    b = br.Bridge(flat_ground_core(), parm=PARM, rate=200.0, log=Log())
+    return b, log
+
+
+def test_bridge_steps_one_frame_per_packet_and_answers_json():
+    b, log = _bridge()
+    cm = mixing.ControlMap(PARM, np.array([[-0.26, 0.26]] * 2 + [[-0.035, 0.45], [-0.087, 0.087]]))
+    idle = cm.pwm(0.0, 0.0, 0.08, 0.0)
+    first = json.loads(b.answer(br.encode(200, 50, idle)))
+    assert first["timestamp"] == 0.0 and b.core.steps == 0
+    for k in range(51, 451):
+        line = b.answer(br.encode(200, k, idle))
+    assert b.core.steps == 400 and b.lock.counters.stepped == 400
+    s = json.loads(line)
+    assert s["timestamp"] == pytest.approx(2.0)
+    assert set(s) >= {"imu", "position", "velocity", "attitude", "rng_1", "airspeed"}
+    # at rest on its feet: the specific force is -g along body z (FRD), NED from home ~ 0
+    assert np.allclose(s["imu"]["accel_body"], [0, 0, -9.80665], atol=0.05)
+    assert np.allclose(s["position"], 0.0, atol=0.01)
+    # the laser 0.10 m below the c.g., the c.g. 0.195 m over the ground: 0.10 m (1 cm steps)
+    assert s["rng_1"] == pytest.approx(0.10, abs=0.04)
+    # a repeat is answered alike and not stepped; a jump is stepped, counted and said
+    assert b.answer(br.encode(200, 450, idle)) == line and b.core.steps == 400
+    b.answer(br.encode(200, 455, idle))
+    assert b.core.steps == 405 and b.lock.counters.lost == 4
+    assert any("4 frame(s) lost" in text for text in log)
+    assert b.answer(b"not a packet") is None and b.lock.counters.bad_packets == 1
+    # SITL restarted (frame count back): a new flight from its start
+    b.answer(br.encode(200, 2, idle))
+    assert b.core.steps == 0 and b.lock.counters.restarts == 1
+
+
+def _instance():
+    """A SITL instance of its own per pytest-xdist worker (ports 5760/9002 + 10 I)."""
+    worker = os.environ.get("PYTEST_XDIST_WORKER", "gw0")
+    return 70 + int("".join(c for c in worker if c.isdigit()) or 0)
+
+
+@pytest.mark.slow
+def test_sitl_flies_the_circuit():
+    """The real arducopter-heli arms, takes off to 3 m, hovers 20 s within 0.5 m, flies 10 m
+    and lands, every figure from the simulator's states; SITL ended by its PID."""
+    binary = sitl_binary()
+    if not os.access(binary, os.X_OK):
+        pytest.skip(f"no ArduPilot SITL binary at {binary} (set {ENV_BINARY})")
+    plan = Plan()
+    res = circuit(plan, instance=_instance(), speedup=50.0)
+    detail = {k: v for k, v in res.items() if k != "history"}
+    assert res["passed"], detail
+    assert abs(res["hover_mean_height_m"] - 3.0) < 0.5, detail
+    assert res["hover_max_error_m"] < 0.5 and res["hover_duration_s"] >= 20.0 - 0.1, detail
+    assert res["ige_hover_max_error_m"] < 0.5 and res["ige_hover_h_over_r"] < 2.0, detail
+    assert res["landing_position_error_m"] < 1.0 and res["landed"], detail
+    hist = res["history"]
+    north = hist[:, br.Bridge.HISTORY_COLUMNS.index("north")]
+    assert north.max() > 9.5, detail
+    f = res["frames"]
+    assert f["stepped"] > 0.9 * res["sim_s"] * 200 and f["lost"] == 0, detail
+    assert res["sitl"]["exit_code"] is not None, detail  # ended and reaped
+    with pytest.raises(ProcessLookupError):
+        os.kill(res["sitl"]["pid"], 0)
