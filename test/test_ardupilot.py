@@ -155,3 +155,19 @@ def test_sitl_flies_the_circuit():
     assert res["sitl"]["exit_code"] is not None, detail  # ended and reaped
     with pytest.raises(ProcessLookupError):
         os.kill(res["sitl"]["pid"], 0)
+
+
+def test_cli_errors_are_one_line(tmp_path, capsys):
+    from shroudfan_sim.cli.main import main
+
+    assert main(["ardupilot", "fly", "--sitl", str(tmp_path / "none")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "no executable ArduPilot SITL" in err and len(err.splitlines()) == 1
+    bad = tmp_path / "bad.parm"
+    bad.write_text("FRAME_CLASS 6\nH_DUAL_MODE 2\n")
+    assert main(["ardupilot", "fly", "--parm", str(bad)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "FRAME_CLASS 11" in err and len(err.splitlines()) == 1
+    bad.write_text("FRAME_CLASS eleven\n")
+    assert main(["ardupilot", "deck", "--parm", str(bad)]) == 2
+    assert "not a number" in capsys.readouterr().err
