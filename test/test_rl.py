@@ -35,9 +35,11 @@ def _checked(env_id, **kw):
     return [str(w.message) for w in got]
 
 
+@pytest.mark.parametrize("observe", ["sensors", "state"])
 @pytest.mark.parametrize("env_id", [rl.HOVER_ID, rl.LANDING_ID])
-def test_gymnasium_check_env_passes(env_id):
-    msgs = _checked(env_id, **SHORT[env_id])
+def test_gymnasium_check_env_passes(env_id, observe):
+    # gymnasium.make(id) then check_env on it (unwrapped: make's own checker wrappers off)
+    msgs = _checked(env_id, observe=observe, **SHORT[env_id])
     # check_env raises on a failed check and warns on a doubtful one: none may be ours
     ours = [m for m in msgs if "render" not in m.lower()]
     assert not ours, ours
