@@ -150,9 +150,10 @@ def _print(a, res, lines):
             print(line)
 
 
-def _cmd_fly(a):
-    from ..ardupilot import flight
-    from ..ardupilot.bridge import Bridge
+def _run(a, fly, **kw):
+    """Check the inputs (one-line errors), then fly: the result, or None when the flight
+    could not go on (said on stderr)."""
+    from ..ardupilot.flight import FlightError
     from ..model.vehicle import Vehicle
 
     path, _ = _parm(a)
@@ -161,10 +162,21 @@ def _cmd_fly(a):
     veh = Vehicle(load_params(a.config))
     say = None if a.json else (lambda text: print(text, file=sys.stderr, flush=True))
     try:
-        res = flight.circuit(instance=a.instance, speedup=a.speedup, parm_path=path,
-                             binary=binary, vehicle=veh, progress=say, rate=a.rate)
-    except flight.FlightError as exc:
-        print(f"shroudfan-sim ardupilot fly: the flight failed: {exc}", file=sys.stderr)
+        res = fly(instance=a.instance, speedup=a.speedup, parm_path=path, binary=binary,
+                  vehicle=veh, progress=say, rate=a.rate, **kw)
+    except FlightError as exc:
+        print(f"shroudfan-sim ardupilot {a.ardupilot_command}: the flight failed: {exc}",
+              file=sys.stderr)
+        return None, out
+    return res, out
+
+
+def _cmd_fly(a):
+    from ..ardupilot import flight
+    from ..ardupilot.bridge import Bridge
+
+    res, out = _run(a, flight.circuit)
+    if res is None:
         return 1
     hist = res.pop("history")
     if out is not None:
@@ -183,20 +195,10 @@ def _cmd_fly(a):
 
 def _cmd_deck(a):
     from ..ardupilot import deck as deck_mod
-    from ..model.vehicle import Vehicle
     from ..scenarios.landing import report_text
 
-    path, _ = _parm(a)
-    binary = _binary(a)
-    out = check_out_dir("--out", a.out) if a.out is not None else None
-    veh = Vehicle(load_params(a.config))
-    say = None if a.json else (lambda text: print(text, file=sys.stderr, flush=True))
-    try:
-        res = deck_mod.deck_landing(sea_state=a.sea_state, seed=a.seed, instance=a.instance,
-                                    speedup=a.speedup, parm_path=path, binary=binary,
-                                    vehicle=veh, progress=say, rate=a.rate)
-    except deck_mod.FlightError as exc:
-        print(f"shroudfan-sim ardupilot deck: the flight failed: {exc}", file=sys.stderr)
+    res, out = _run(a, deck_mod.deck_landing, sea_state=a.sea_state, seed=a.seed)
+    if res is None:
         return 1
     hist = res.pop("history")
     if out is not None:
