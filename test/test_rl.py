@@ -191,3 +191,14 @@ def test_a_landing_judged_as_the_landing_report_judges_it():
     assert not rep["passed"] and "sink_rate" in rep["failed"] and rep["figures"]["touchdown"]
     assert rep["figures"]["sink_rate_mps"] > rep["limits"]["sink_rate"]
     assert ret < envs.LandingFlight.FAIL + 50.0
+
+
+def test_the_parallel_kernel_flies_the_same_episodes():
+    # N >= 64 spreads the rows over the cores (dynamics.step_batch_parallel): the same
+    # episodes as the serial kernel of a single env, bit for bit
+    kw = dict(SHORT[rl.HOVER_ID], observe="state")
+    a = envs.HoverVectorEnv(num_envs=3, parallel=True, **kw)
+    b = envs.HoverVectorEnv(num_envs=3, parallel=False, **kw)
+    assert a.flight.engine.kernel is not b.flight.engine.kernel
+    for x, y in zip(_episodes(a, 20, 3), _episodes(b, 20, 3)):
+        assert data_equivalence(x[:-1], y[:-1], exact=True)
