@@ -134,9 +134,10 @@ def _write(out, name, res, hist, columns):
 
     os.makedirs(out, exist_ok=True)
     from ..io.files import atomic_write_text
+    from ..io.jsonable import jsonable
 
     atomic_write_text(os.path.join(out, name + ".json"),
-                      json.dumps(res, indent=1, default=float) + "\n")
+                      json.dumps(jsonable(res), indent=1, default=float) + "\n")
     header = ",".join(columns)
     np.savetxt(os.path.join(out, name + ".csv"), hist, delimiter=",", header=header,
                comments="", fmt="%.6g")
@@ -144,7 +145,9 @@ def _write(out, name, res, hist, columns):
 
 def _print(a, res, lines):
     if a.json:
-        print(json.dumps(res, indent=1, default=float))
+        from ..io.jsonable import jsonable
+
+        print(json.dumps(jsonable(res), indent=1, default=float))
     else:
         for line in lines:
             print(line)
