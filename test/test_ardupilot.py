@@ -121,6 +121,9 @@ def test_bridge_steps_one_frame_per_packet_and_answers_json():
     assert b.core.steps == 405 and b.lock.counters.lost == 4
     assert any("4 frame(s) lost" in text for text in log)
     assert b.answer(b"not a packet") is None and b.lock.counters.bad_packets == 1
+    # the 32-channel form steps alike
+    json.loads(b.answer(br.encode(200, 456, list(idle) + [1500] * 16)))
+    assert b.core.steps == 406
     # SITL restarted (frame count back): a new flight from its start
     b.answer(br.encode(200, 2, idle))
     assert b.core.steps == 0 and b.lock.counters.restarts == 1
