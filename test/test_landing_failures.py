@@ -124,41 +124,58 @@ def test_the_model_only_flip_case_is_named_and_fails():
 EVENT_SPREAD = 0.011  # s
 
 
+# issue 22's case: sea state 5, 25 m/s over the bow; over ROS it flipped onto the deck at
+# 7 s there (an earlier tree); on this one neither path turns over (the approach dips to
+# 1.95 m over the deck at 5.9 s)
+ISSUE = landing.LandingCase(sea_state=5, wod_speed=25.0, wod_direction=0.0, seed=0)
+UPTO = 8.0  # s of sim time flown on both paths: the approach, and FLIP's slam on the deck
+
+
 @pytest.mark.ros
-def test_the_ros_and_model_only_landings_agree_on_the_flip_case(tmp_path):
-    """`shroudfan-sim ros --scenario deck-landing` of FLIP: the launcher exits 1 and the
-    referee names the same failures as the model-only landing (before: the ROS report had
-    no early contact, its referee judging each state with the phase that had already seen
-    its contact), the touchdown and the turn over at the same times within EVENT_SPREAD,
-    the histories on one time base (the model-only history was labelled one control step
-    early: the state of t + 10 ms at t)."""
+@pytest.mark.parametrize("case", [FLIP, ISSUE], ids=["30 m/s flip", "25 m/s issue 22"])
+def test_the_ros_and_model_only_landings_agree(case, tmp_path):
+    """`shroudfan-sim ros --scenario deck-landing` against landing.fly, both for UPTO s: the
+    launcher exits 1 (FLIP fails, ISSUE has no touchdown yet) and the referee names the same
+    failures as the model-only landing, both turned over or neither (before: the ROS report
+    of FLIP had no early contact, its referee judging each state with the phase that had
+    already seen its contact), the touchdown and the turn-over at the same times within
+    EVENT_SPREAD, the histories within 0.1 m on one time base (the model-only history was
+    labelled one control step early: the state of t + 10 ms at t)."""
     import csv
     import json
 
     from rosutil import cli_cmd, domain_id, run
 
     out = tmp_path / "ros"
-    cmd = cli_cmd("ros", "--scenario", "deck-landing", "--sea-state", 5)
-    cmd += ["--wind-over-deck", "30,0", "--real-time-factor", "0", "--duration", "11"]
-    r = run([*cmd, "--out", str(out)], domain_id(731), 300)
+    cmd = cli_cmd("ros", "--scenario", "deck-landing", "--sea-state", case.sea_state)
+    cmd += ["--wind-over-deck", f"{case.wod_speed:g},{case.wod_direction:g}"]
+    cmd += ["--real-time-factor", "0", "--duration", str(UPTO), "--out", str(out)]
+    r = run(cmd, domain_id(731 + (case is ISSUE)), 300)
     assert r.returncode == 1, r.stdout + r.stderr
     ros = json.loads((out / "landing_report.json").read_text())
-    flown = landing.fly(FLIP, record=True)
+    cfg = {**landing.load_config(), "scenario.duration": UPTO}
+    flown = landing.fly(case, config=cfg, record=True)
     model = flown.report
-    assert set(ros["failed"]) == set(model["failed"]), (ros["failures"], model["failures"])
-    assert {"inverted", "rim_strike", "early_contact"} <= set(ros["failed"])
+    assert ros["failed"] == model["failed"], (ros["failures"], model["failures"])
     fr, fm = ros["figures"], model["figures"]
-    for key in ("touchdown_time_s", "inverted_time_s"):
-        assert fr[key] == pytest.approx(fm[key], abs=EVENT_SPREAD), key
-    assert fr["position_error_m"] == pytest.approx(fm["position_error_m"], abs=0.1)
-    assert fr["tilt_deg"] == pytest.approx(fm["tilt_deg"], abs=2.0)
-    assert "the vehicle turned over in flight" in r.stdout
+    assert fr["inverted"] == fm["inverted"] == (case is FLIP)
+    assert not fr["capsized"] and not fm["capsized"]
+    if case is FLIP:
+        assert {"inverted", "rim_strike", "early_contact"} <= set(ros["failed"])
+        assert "the vehicle turned over in flight" in r.stdout
+        for key in ("touchdown_time_s", "inverted_time_s"):
+            assert fr[key] == pytest.approx(fm[key], abs=EVENT_SPREAD), key
+        assert fr["position_error_m"] == pytest.approx(fm["position_error_m"], abs=0.1)
+        assert fr["tilt_deg"] == pytest.approx(fm["tilt_deg"], abs=2.0)
+    else:
+        assert ros["failed"] == ["no_touchdown"]
     with open(out / "landing_ros.csv", encoding="utf-8") as f:
         rows = list(csv.DictReader(f))
     t = np.array([float(x["t"]) for x in rows])
     h = np.array([float(x["height_m"]) for x in rows])
     hm = flown.history
-    before = t < fm["touchdown_time_s"] - 0.05
+    before = t < min(fm["touchdown_time_s"] if fm["touchdown"] else UPTO, hm["t"][-1]) - 0.05
+    assert np.count_nonzero(before) > 500
     np.testing.assert_allclose(h[before], np.interp(t[before], hm["t"], hm["height_m"]), atol=0.1)
 
 

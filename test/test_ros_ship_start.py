@@ -77,10 +77,12 @@ def test_the_ship_start_is_over_the_spot_with_the_deck_edges():
         dl.start_offset_argument("0", "0", "x")
 
 
-def ship_nodes(domain, autopilot, start_offset):
+def ship_nodes(domain, autopilot, start_offset, sensors=True):
     """sim.launch.py ship:=true's nodes (sim_launch_nodes, as ros2 launch starts them, less
     trim_node: a service nobody calls here) as processes on ``domain``, in lockstep as fast
-    as they go."""
+    as they go; ``sensors`` False (no autopilot: nothing here reads them): sim_node's sensor
+    topics off and its state published at 20 Hz (the lockstep's exchanges a fifth; its
+    deck between poses moved on with their rates), a fraction of the cost."""
     import subprocess
     import sys
 
@@ -97,6 +99,8 @@ def ship_nodes(domain, autopilot, start_offset):
         args = []
         for prm in n["parameters"]:
             args += ["--params-file", prm] if isinstance(prm, str) else dl.ros_args(prm)
+        if n["executable"] == "sim_node" and not sensors:
+            args += ["-p", "sensors.enabled:=false", "-p", "publish_rate_hz:=20.0"]
         cmd = [sys.executable, "-m", f"shroudfan_sim.nodes.{n['executable']}", "--ros-args"]
         procs.append(
             subprocess.Popen(
@@ -116,7 +120,7 @@ def fly_to(domain, t_end, autopilot=True, start_offset=(0.0, 0.0, 3.0), answer=N
 
     from rosutil import Listener, stamp, stop
 
-    procs = ship_nodes(domain, autopilot, start_offset)
+    procs = ship_nodes(domain, autopilot, start_offset, sensors=autopilot)
     lis = Listener(domain)
     try:
         lis.listen(PoseStamped, "deck_pose", 200)
@@ -200,3 +204,29 @@ def domain_id_of(salt):
     from rosutil import domain_id
 
     return domain_id(salt)
+
+
+def test_the_launchers_nodes_run_the_launchers_own_package(tmp_path):
+    """Found comparing the two landing paths: `python -m shroudfan_sim.cli.main ros` in a
+    source tree started its nodes with `python -P -m` and no PYTHONPATH, so they imported
+    the installed copy of the package (another version: its older gear held the vehicle 9
+    cm higher on the deck than the tree's referee judged) or none.  The nodes' environment
+    now names the launcher's own package first, from any working directory."""
+    import subprocess
+
+    import shroudfan_sim
+
+    code = "import shroudfan_sim; print(shroudfan_sim.__file__)"
+    # the launcher run from a source tree: no PYTHONPATH of its own
+    saved = os.environ.pop("PYTHONPATH", None)
+    try:
+        env = launcher.node_env()
+    finally:
+        if saved is not None:
+            os.environ["PYTHONPATH"] = saved
+    r = subprocess.run(
+        [*launcher._node_cmd("x")[:2], "-c", code], env=env, cwd=tmp_path,
+        capture_output=True, text=True,
+    )
+    got = os.path.realpath(r.stdout.strip())
+    assert got == os.path.realpath(shroudfan_sim.__file__), r.stdout + r.stderr

@@ -25,8 +25,8 @@ STALL = 120.0
 
 def _node_cmd(module, *ros_args):
     """A node as ``python -P -m``: -P keeps the working directory off sys.path, so that the
-    node imports the same package as the launcher (an installed one, or the one PYTHONPATH
-    names) and finds the kernels compiled for its files in numba's cache (a source tree in
+    node imports the same package as the launcher (node_env puts the launcher's first on
+    PYTHONPATH) and finds the kernels compiled for its files in numba's cache (a source tree in
     the working directory is another set of files: its kernels compiled again, 4 minutes
     beside three CPU hogs on a fresh machine)."""
     cmd = [sys.executable, "-P", "-m", f"shroudfan_sim.nodes.{module}"]
@@ -51,11 +51,23 @@ def _sim_args(extra, record_bag=""):
     return args
 
 
+def node_env():
+    """The nodes' environment: the launcher's, with the directory holding the launcher's own
+    package first on PYTHONPATH, so that a node (``python -P -m``, the working directory off
+    its path) imports the package the launcher runs from.  Without it a launcher run from
+    a source tree (``python -m shroudfan_sim.cli.main ros``) started the installed copy's
+    nodes, another version (the landing over ROS then flew an older gear than its referee
+    judged), or none at all."""
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    path = [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]
+    return dict(os.environ, PYTHONPATH=os.pathsep.join([root] + [p for p in path if p != root]))
+
+
 def _spawn(cmd):
-    """A node as a child that gets SIGTERM when the launcher dies."""
+    """A node as a child (of node_env) that gets SIGTERM when the launcher dies."""
     from .common import parent_death_preexec
 
-    return subprocess.Popen(cmd, preexec_fn=parent_death_preexec())
+    return subprocess.Popen(cmd, env=node_env(), preexec_fn=parent_death_preexec())
 
 
 def _start(cmds):
