@@ -23,14 +23,14 @@ import math
 
 import numpy as np
 
-from ..model.frames import enu_yaw_from_ned_heading
+from ..model.frames import enu_yaw_from_ned_heading, quat_to_dcm
 from ..model.vehicle import Vehicle
 from ..scenarios import landing
 from ..scenarios.landing_report import TouchdownMonitor
 from ..sim.engine import FlightDeck
 from ..sim.simcore import InitialCondition, SimCore
 from ..model.slots import OUT, STATE
-from .flight import FlightError, Session
+from .flight import INTERLOCK_ON, FlightError, Session
 from .sitl import HOME
 
 __all__ = ["DECK_COLUMNS", "DeckFlight", "FlightError", "deck_landing", "plot"]
@@ -70,7 +70,7 @@ class DeckFlight:
         k = min(int(t / SPOT_STEP), len(self.times) - 1)
         dt = t - self.times[k]
         return (s.position[k] + dt * s.velocity[k], s.velocity[k], s.omega_ned[k],
-                _dcm(s.quat[k]))
+                quat_to_dcm(s.quat[k]))
 
     def make_core(self, rate, sensors):
         p0 = self.env.spot.position[0]
@@ -116,12 +116,6 @@ class DeckFlight:
         return (lat, lon, float(-p0[2]) + 0.195, math.degrees(self.ship.heading))
 
 
-def _dcm(q):
-    from ..model.frames import quat_to_dcm
-
-    return quat_to_dcm(q)
-
-
 def offset_latlon(lat, lon, north, east):
     """Latitude, longitude (deg) of a point north, east (m) of (lat, lon): Location::offset."""
     dlat = north / LOCATION_SCALING * 1e-7
@@ -140,7 +134,8 @@ def _target(ms, world, home_ned, home_ll, t, height, climb=0.0):
 
 def _track(s, world, home_ned, home_ll, seconds, height_of, what, until=None):
     """Send spot-relative targets every 0.05 s of sim time for ``seconds`` (or until
-    ``until()``); ``height_of(dt)`` gives (height over the spot, climb rate) dt s in."""
+    ``until()``, a FlightError if it is not true by then); ``height_of(dt)`` gives (height
+    over the spot, climb rate) dt s in."""
     ms = s.mission
     t0 = s.t()
     last = [-1.0]
@@ -154,6 +149,8 @@ def _track(s, world, home_ned, home_ll, seconds, height_of, what, until=None):
         return (until is not None and until()) or t - t0 >= seconds
 
     ms.wait(step, 40.0 + 5.0 * seconds, what)
+    if until is not None and not until():
+        raise FlightError(f"{what}: not reached in {seconds:g} s of sim time")
 
 
 def deck_landing(sea_state=3, seed=0, instance=0, speedup=10.0, parm_path=None, binary=None,
@@ -177,8 +174,6 @@ def deck_landing(sea_state=3, seed=0, instance=0, speedup=10.0, parm_path=None, 
         say(f"SITL connected; the vehicle rides the deck in sea state {sea_state}; arming")
         ms.arm(120.0)
         times["armed"] = s.t()
-        from .flight import INTERLOCK_ON
-
         ms.rc8 = INTERLOCK_ON
         ms.wait(lambda: s.bridge.rsc >= 0.6, 60.0, "the rotor run-up")
         s.wait_sim(2.5, "the run-up to complete")
