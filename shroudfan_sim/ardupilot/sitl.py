@@ -10,6 +10,7 @@ SIGKILL when SIGTERM has not ended it within a second."""
 
 from __future__ import annotations
 
+import atexit
 import os
 import shutil
 import signal
@@ -71,10 +72,11 @@ class Sitl:
         self._log = open(self.log_path, "wb")
         self.proc = subprocess.Popen(cmd, cwd=self.workdir, stdout=self._log,
                                      stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+        atexit.register(self.stop)  # an interpreter that exits without stop() ends it too
         return self
 
     def stop(self):
-        """End SITL by its PID: SIGTERM, then SIGKILL after a second."""
+        """End SITL by its PID: SIGTERM, then SIGKILL after a second (again: nothing)."""
         p = self.proc
         if p is not None and p.poll() is None:
             p.send_signal(signal.SIGTERM)
@@ -86,6 +88,7 @@ class Sitl:
         if getattr(self, "_log", None) is not None:
             self._log.close()
             self._log = None
+        atexit.unregister(self.stop)
         if self._own_dir:
             keep = os.environ.get("SHROUDFAN_KEEP_SITL_DIR")
             if not keep:
