@@ -174,3 +174,26 @@ def test_cli_errors_are_one_line(tmp_path, capsys):
     bad.write_text("FRAME_CLASS eleven\n")
     assert main(["ardupilot", "deck", "--parm", str(bad)]) == 2
     assert "not a number" in capsys.readouterr().err
+
+
+def test_deck_start_rides_the_ship():
+    """The bridge on the moving deck: the vehicle rests on the spot and moves with the ship
+    (NED from home: 10 kn north), the range sees the deck under it."""
+    from shroudfan_sim.ardupilot.deck import DECK_COLUMNS, DeckFlight
+
+    world = DeckFlight(sea_state=3, seed=0, duration=30.0)
+    b = br.Bridge(world.make_core, parm=PARM, rate=200.0, log=None)
+    b.on_frame = world.on_frame
+    cm = mixing.ControlMap(PARM, world.vehicle.params.control_limits)
+    idle = cm.pwm(0.0, 0.0, 0.08, 0.0)
+    for k in range(0, 401):
+        line = b.answer(br.encode(200, k, idle))
+    s = json.loads(line)
+    speed = world.cfg["ship.speed"]
+    assert s["velocity"][0] == pytest.approx(speed, abs=0.3)
+    assert s["position"][0] == pytest.approx(2.0 * speed, abs=0.6)
+    assert s["rng_1"] == pytest.approx(0.10, abs=0.05)
+    # the 20 Hz record: the c.g. stays on the spot, the feet on the deck
+    h = np.array(world.history)
+    rel = h[:, [DECK_COLUMNS.index(k) for k in ("height_over_spot", "along_deck", "across_deck")]]
+    assert np.all(np.abs(rel - rel[0]) < 0.05) and rel[0, 0] == pytest.approx(0.195, abs=0.02)
