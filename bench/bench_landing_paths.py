@@ -49,11 +49,12 @@ def ros_landing(case, out, domain):
 
 
 def line(name, rep):
-    f = rep["figures"]
+    # (a JSON report holds null for a figure never set: no touchdown, no turn-over)
+    f = {k: (float("nan") if v is None else v) for k, v in rep["figures"].items()}
     return (
         f"  {name:10s} failed {','.join(rep['failed']) or '-'}\n"
         f"  {'':10s} touchdown {f['touchdown_time_s']:.3f} s  turned over "
-        f"{f.get('inverted_time_s', float('nan')):.3f} s  position error "
+        f"{f['inverted_time_s']:.3f} s  position error "
         f"{f['position_error_m']:.3f} m  tilt {f['tilt_deg']:.1f} deg  peak load "
         f"{f['peak_load_factor']:.2f} W  largest tilt on the deck "
         f"{f['max_tilt_on_deck_deg']:.1f} deg"
@@ -103,9 +104,9 @@ def main():
         case = landing.LandingCase(
             sea_state=int(ss), wod_speed=float(w), wod_direction=float(d), seed=a.seed
         )
-        compare(case, 60 + k)
+        compare(case, 110 + k)  # (outside the tests' domains, 1-100)
     if a.ship_start:
-        ship_start(70)
+        ship_start(120)
 
 
 if __name__ == "__main__":
