@@ -35,6 +35,9 @@ _WORK = (
     "shroudfan_sim.nodes.launcher.run_deck_landing",
     "shroudfan_sim.nodes.record.record",
     "shroudfan_sim.nodes.trim_client.request_trim",
+    "shroudfan_sim.ardupilot.flight.circuit",
+    "shroudfan_sim.ardupilot.deck.deck_landing",
+    "shroudfan_sim.ardupilot.bridge.Bridge.serve",
 )
 
 
@@ -189,7 +192,29 @@ def _cases():
     c += [(campaign, f, "") for f in ("--scheduler", "--dashboard")]  # not the default
     c += [(("campaign",), "--out", v) for v in OUT_DIRS]
     c += [(("envelope", "{missing}"), "--level", v) for v in NUMBERS + ("0", "1.5")]
-    return c + _cases_of_the_grid_and_files()
+    return c + _cases_of_the_grid_and_files() + _cases_of_ardupilot()
+
+
+def _cases_of_ardupilot():
+    """shroudfan-sim ardupilot bridge|fly|deck: the SITL instance, the parameter file, the
+    physics rate, the vehicle, SITL's binary and speedup, the output directory."""
+    c = []
+    for action in ("bridge", "fly", "deck"):
+        cmd = ("ardupilot", action)
+        c += _numbers(cmd, "--instance", COUNTS + ("201",))
+        c += _numbers(cmd, "--rate", NUMBERS + ("10",))
+        c += [(cmd, "--parm", v) for v in IN_FILES]
+        c += [(cmd, "--config", v) for v in IN_FILES]
+        if action != "fly":
+            c += _numbers(cmd, "--sea-state", COUNTS + ("9",))
+        if action != "bridge":
+            c += _numbers(cmd, "--speedup", NUMBERS + ("0",))
+            c += [(cmd, "--sitl", v) for v in IN_FILES]
+            c += [(cmd, "--out", v) for v in OUT_DIRS]
+    c += [(("ardupilot", "bridge"), "--start", v) for v in ("", "sea")]
+    c += _numbers(("ardupilot", "deck"), "--seed", COUNTS)
+    c += [(("ardupilot",), "nope", None)]
+    return c
 
 
 def _cases_of_the_grid_and_files():

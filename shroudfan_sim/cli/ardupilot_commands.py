@@ -85,6 +85,8 @@ def _parm(a):
     from ..ardupilot.mixing import ControlMap
     from ..model.params import ParameterError
 
+    if a.parm == "":
+        raise CliError("--parm: empty path")
     path = a.parm or default_parm_path()
     try:
         parm = read_parm(path)
@@ -99,8 +101,10 @@ def _parm(a):
 def _binary(a):
     from ..ardupilot.sitl import sitl_binary
 
+    if a.sitl == "":
+        raise CliError("--sitl: empty path")
     path = a.sitl or sitl_binary()
-    if not os.access(path, os.X_OK):
+    if not os.path.isfile(path) or not os.access(path, os.X_OK):
         raise CliError(f"--sitl '{path}': no executable ArduPilot SITL there (build it: "
                        "docs/ardupilot.md, or set SHROUDFAN_ARDUPILOT_SITL)")
     return path
@@ -160,8 +164,8 @@ def _run(a, fly, **kw):
     from ..model.vehicle import Vehicle
 
     path, _ = _parm(a)
-    binary = _binary(a)
     out = check_out_dir("--out", a.out) if a.out is not None else None
+    binary = _binary(a)
     veh = Vehicle(load_params(a.config))
     say = None if a.json else (lambda text: print(text, file=sys.stderr, flush=True))
     try:
