@@ -148,15 +148,13 @@ class Bridge:
 
     # -- the flight ----------------------------------------------------------------------
     def _start(self, rate):
-        if self._map is None:
-            from ..model.vehicle import Vehicle
-
-            self._map = ControlMap(self.parm, Vehicle().params.control_limits)
         over = {"imu.rate": float(rate), "imu.latency": 0.0}
         sensors = SensorSuite(n=1, seed=self.seed, overrides=over,
                               enabled={"fix": False, "deck_relative": False},
                               step_rate=float(rate))
         self.core = self.make_core(float(rate), sensors)
+        if self._map is None:  # the mapping takes the cyclic limits of the vehicle flown
+            self._map = ControlMap(self.parm, self.core.limits)
         self.home = self.core.X[0, _POS].copy()  # the start point: JSON positions from it
         self.range = RANGE_NO_RETURN
         self._imu = (np.array([0.0, 0.0, -G0]), np.zeros(3))
