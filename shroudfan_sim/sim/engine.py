@@ -135,7 +135,7 @@ class Engine:
         if int(substeps) < 1:
             raise ValueError(f"substeps must be >= 1, got {substeps!r}")
         self.substeps = int(substeps)
-        self.kernel = dynamics.step_batch_parallel if parallel else dynamics.step_batch
+        self.parallel = bool(parallel)
         rate = np.asarray(v["controls.rate_limit"], dtype=float)
         self.du_lo, self.du_hi = -rate * self.dt, rate * self.dt
         lim = vehicle.params.control_limits
@@ -161,7 +161,9 @@ class Engine:
         n = 1 if self.actuate(U, U_cmd) else int(k)
         X_good = X.copy()
         m = self.substeps
-        self.kernel(X, U, E, self.P, self.dt / m if m > 1 else self.dt, n * m, OUT)
+        # looked up at each call (a test wraps dynamics.step_batch to see who steps)
+        kernel = dynamics.step_batch_parallel if self.parallel else dynamics.step_batch
+        kernel(X, U, E, self.P, self.dt / m if m > 1 else self.dt, n * m, OUT)
         return n, self.check(X, OUT, X_good)
 
     def check(self, X, OUT, X_good=None):
