@@ -150,7 +150,7 @@ def test_two_namespaced_vehicles_have_their_own_frames():
     finally:
         lis.close()
         outs = [stop(p) for p in procs]
-    assert ok, [o[-2000:] for o in outs]
+    assert ok, [text[-2000:] for text in outs]
     static = transforms(lis.msgs["/tf_static"])
     for ns in ("uav1", "uav2"):
         for f in ("imu_link", "range_link", "gps_link"):
@@ -178,8 +178,8 @@ def test_ship_node_tf_is_its_ship_odom_and_deck_pose():
         ok = lis.spin_until(lambda: len(lis.msgs["deck_pose"]) > 20 and lis.msgs["/tf"], 60)
     finally:
         lis.close()
-        out = stop(proc)
-    assert ok, out[-3000:]
+        text = stop(proc)
+    assert ok, text[-3000:]
     dyn = transforms(lis.msgs["/tf"])
     assert set(dyn) == {("odom", "ship"), ("odom", "deck")}
     for child, msgs, pose in (

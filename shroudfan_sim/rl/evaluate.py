@@ -50,10 +50,10 @@ class ReferenceAutopilot:
                 "nij,nj->ni", quat_to_dcm_batch(f.spot_quat[:1]), f.held[:1, _DECK_REL]
             )
         rel = self.rel_ned if self.rel_ned is not None else X[:, _POS] - f.spot_pos[:1]
-        wow = f.OUT[:1, OUT.I.contact_normal_force] > (
+        wow = np.atleast_1d(f.OUT[0, OUT.I.contact_normal_force]) > (
             f.cfg["touchdown.weight_on_wheels"] * f.vehicle.params.values["mass.weight"]
         )
-        hr = f.OUT[:1, OUT.I.h_over_r] if k > 0 else np.full(1, np.nan)
+        hr = np.atleast_1d(f.OUT[0, OUT.I.h_over_r]) if k > 0 else np.full(1, np.nan)
         j = k - int(f.k0[0])  # in the row's chunk of spot motion
         u = ap.command(
             t, X, rel, f.spot_vel[:1].copy(), f.tilt[:1, j].copy(), f.yaw[:1, j].copy(), wow, hr

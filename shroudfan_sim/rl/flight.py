@@ -239,9 +239,9 @@ class BatchFlight:
     def observation(self, rows):
         """The observations of ``rows`` (len(rows), obs_n) float32."""
         if self.observe == "sensors":
-            o = self.held[rows].copy()
-            o[:, -4:] = self.prev_action[rows]
-            return np.clip(o.astype(np.float32), *self.bounds)
+            obs = self.held[rows].copy()
+            obs[:, -4:] = self.prev_action[rows]  # the last action, as the obs' last four
+            return np.clip(obs.astype(np.float32), *self.bounds)
         X = self.X[rows]
         pos, q = sensmod.DeckRelative.exact(X, self.spot_pos[rows], self.spot_quat[rows])
         v = np.einsum("nij,nj->ni", quat_to_dcm_batch(X[:, _QUAT]), X[:, _VEL])

@@ -89,8 +89,8 @@ def rollover_angle(values):
     its c.g. is over an edge of the feet's polygon (contact.gear_points, body FRD from the
     c.g.: the distance from the c.g.'s projection to the nearest edge over the c.g.'s height
     above the feet's plane)."""
-    g = np.asarray(values["contact.gear_points"], dtype=float)
-    xy = g[:, :2]
+    feet = np.asarray(values["contact.gear_points"], dtype=float)
+    xy = feet[:, :2]
     centre = xy.mean(axis=0)
     order = np.argsort(np.arctan2(xy[:, 1] - centre[1], xy[:, 0] - centre[0]))
     poly = xy[order]
@@ -99,7 +99,7 @@ def rollover_angle(values):
         e = b - a
         # distance of the c.g.'s projection (the body origin) from the edge's line
         dist = min(dist, abs(e[0] * (0.0 - a[1]) - e[1] * (0.0 - a[0])) / float(np.hypot(*e)))
-    height = float(np.mean(g[:, 2]))  # the feet's plane below the c.g. (FRD z down)
+    height = float(np.mean(feet[:, 2]))  # the feet's plane below the c.g. (FRD z down)
     return math.atan2(dist, height)
 
 
