@@ -199,6 +199,6 @@ def test_the_parallel_kernel_flies_the_same_episodes():
     kw = dict(SHORT[rl.HOVER_ID], observe="state")
     a = envs.HoverVectorEnv(num_envs=3, parallel=True, **kw)
     b = envs.HoverVectorEnv(num_envs=3, parallel=False, **kw)
-    assert a.flight.engine.kernel is not b.flight.engine.kernel
+    assert a.flight.engine.parallel and not b.flight.engine.parallel
     for x, y in zip(_episodes(a, 20, 3), _episodes(b, 20, 3)):
         assert data_equivalence(x[:-1], y[:-1], exact=True)
