@@ -250,11 +250,12 @@ def test_a_silent_recording_with_publishers_says_so(tmp_path):
     dom = domain_id(730)
     lis = Listener(dom, "mute_publisher")
     lis.publisher(Odometry, "/quiet/odom")  # advertised, never published
-    spin = threading.Thread(target=lis.spin, args=(14.0,), daemon=True)
+    spin = threading.Thread(target=lis.spin, args=(22.0,), daemon=True)
     spin.start()
     try:
         r = subprocess.run(
-            cli_cmd("record", "--out", tmp_path / "q", "--duration", 8, "--namespace", "quiet"),
+            # 5 s of silence after a start that takes seconds on a loaded machine
+            cli_cmd("record", "--out", tmp_path / "q", "--duration", 15, "--namespace", "quiet"),
             env=node_env(dom),
             capture_output=True,
             text=True,
