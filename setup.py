@@ -41,6 +41,7 @@ setup(
             "autopilot_node = shroudfan_sim.nodes.autopilot_node:main",
             "ship_node = shroudfan_sim.nodes.ship_node:main",
             "landing_referee = shroudfan_sim.nodes.referee_node:main",
+            "ardupilot_node = shroudfan_sim.nodes.ardupilot_node:main",
         ],
     },
 )

@@ -145,6 +145,7 @@ class Bridge:
         self._said_lost = 0
         self.rsc = 0.0
         self.controls = np.zeros(4)
+        self.measurements = {}  # the sensor samples delivered at the last frame
 
     # -- the flight ----------------------------------------------------------------------
     def _start(self, rate):
@@ -167,6 +168,7 @@ class Bridge:
         """The IMU and range measurements delivered by now (SimCore samples them on their
         schedule: the IMU every frame, the range at its own rate)."""
         got = self.core.pop_sensors()
+        self.measurements = got  # (a ROS participant publishes them: nodes/ardupilot_node)
         for _stamp, f, w in got.get("imu", ()):
             self._imu = (f[0], w[0])
         for _stamp, r in got.get("range", ()):
