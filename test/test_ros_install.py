@@ -24,6 +24,7 @@ pytestmark = [
     pytest.mark.skipif(not os.path.exists(COLCON), reason="colcon not installed"),
     pytest.mark.ros,
     pytest.mark.slow,
+    pytest.mark.xdist_group("colcon_workspace"),  # one worker builds the workspace, once
 ]
 
 
