@@ -76,12 +76,12 @@ def test_ardupilot_flight_is_recorded_from_the_topics(tmp_path):
                 node.wait(30)
             except Exception:  # noqa: BLE001 - then it is killed below
                 pass
-        out = stop(node)
-    assert node.returncode == 0, out
+        text = stop(node)
+    assert node.returncode == 0, text
     got = _read_bag(bag)
     for topic in ("/odom", "/wrench", "/rotor_inflow", "/clock", "/tf", "/tf_static", "/imu",
                   "/range"):
-        assert got.get(topic), (topic, sorted(got), out[-2000:])
+        assert got.get(topic), (topic, sorted(got), text[-2000:])
     odom = got["/odom"]
     t = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in odom])
     z = np.array([m.pose.pose.position.z for m in odom])  # ENU up (REP 103)

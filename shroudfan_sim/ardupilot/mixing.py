@@ -215,12 +215,12 @@ class ControlMap:
         limit H_CYC_MAX / 4500, collective f in 0..1) and a running rotor: the forward mixer
         (AP_MotorsHeli_Dual::move_actuators with H_YAW_SCALER 0), for tests and checks."""
         dcp = self.p.get("H_DCP_SCALER", 0.25) if dcp is None else dcp
-        out = np.full(16, 1500.0)
+        pwm = np.full(16, 1500.0)
         for k, sw in enumerate(self.swash):
             lo, hi = self.col_range[k]
             c = collective * (hi - lo) / 1000.0 + (lo - 1000.0) / 1000.0
             c += (0.45 if k == 0 else -0.45) * dcp * yaw
-            out[[ch - 1 for ch in sw.channels]] = sw.forward(roll, pitch, c)
+            pwm[[ch - 1 for ch in sw.channels]] = sw.forward(roll, pitch, c)
         lo, hi = self.rsc_range
-        out[RSC_CHANNEL - 1] = lo + (hi - lo) * self.p["H_RSC_SETPOINT"] / 100.0
-        return out
+        pwm[RSC_CHANNEL - 1] = lo + (hi - lo) * self.p["H_RSC_SETPOINT"] / 100.0
+        return pwm
