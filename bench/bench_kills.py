@@ -22,6 +22,9 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+from shroudfan_sim.io.bag_file import message_count  # noqa: E402
+
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 DOMAIN = 91
 
@@ -65,14 +68,6 @@ def examine(bag):
     return True, listed == counts, sum(counts.values()), last
 
 
-def _count(bag):
-    try:
-        with open(os.path.join(bag, "metadata.yaml")) as f:
-            return yaml.safe_load(f)["rosbag2_bagfile_information"]["message_count"]
-    except (OSError, TypeError, KeyError, yaml.YAMLError):
-        return 0
-
-
 def one_kill(storage, after, workdir):
     import rclpy
     from rclpy.context import Context
@@ -109,7 +104,7 @@ def one_kill(storage, after, workdir):
                 "--duration", "600", "--storage", storage,
             ]
         )  # fmt: skip
-        while _count(rec_bag) == 0 and time.monotonic() - t0 < 120:
+        while message_count(rec_bag) == 0 and time.monotonic() - t0 < 120:
             ex.spin_once(timeout_sec=0.05)  # the recording begins with its first messages
         t_start = time.monotonic()
         while time.monotonic() - t_start < after:

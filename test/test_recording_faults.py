@@ -24,6 +24,8 @@ pytestmark = pytest.mark.ros
 from nav_msgs.msg import Odometry  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 
+from shroudfan_sim.io.bag_file import message_count  # noqa: E402
+
 SIM = [("real_time_factor", 1.0), ("initial.h_over_r", 4.0), ("command_timeout", 0.0)]
 
 
@@ -212,7 +214,7 @@ def test_sigkilled_recordings_open_and_end_at_the_kill(tmp_path, storage, after)
         t0 = time.monotonic()
         while time.monotonic() - t0 < 60:
             lis.spin(0.1)
-            got = _count(rec_bag)
+            got = message_count(rec_bag)
             if got:
                 break
         lis.spin(after)
@@ -234,14 +236,6 @@ def test_sigkilled_recordings_open_and_end_at_the_kill(tmp_path, storage, after)
         assert last >= end - 500_000_000, (path, (end - last) / 1e9)
         odom = got[next(t for t in got if t.endswith("/odom"))]
         assert all(b > a for a, b in zip(odom, odom[1:]))
-
-
-def _count(bag):
-    try:
-        with open(os.path.join(bag, "metadata.yaml")) as f:
-            return yaml.safe_load(f)["rosbag2_bagfile_information"]["message_count"]
-    except (OSError, TypeError, KeyError, yaml.YAMLError):
-        return 0
 
 
 # --- a recorder that hears nothing says so -------------------------------------------------

@@ -223,6 +223,18 @@ def known_type(msgtype):
     return msgtype in get_typestore(Stores.ROS2_JAZZY).fielddefs
 
 
+def message_count(bag):
+    """The message count a bag's metadata.yaml gives (0 when it has none or cannot be read):
+    how far a recording has come, as another process sees it."""
+    import yaml
+
+    try:
+        with open(os.path.join(bag, "metadata.yaml"), encoding="utf-8") as f:
+            return int(yaml.safe_load(f)["rosbag2_bagfile_information"]["message_count"])
+    except (OSError, TypeError, KeyError, ValueError, yaml.YAMLError):
+        return 0
+
+
 def write_metadata(bag, storage_file, storage, topics, start_ns, duration_ns):
     """metadata.yaml of a version 8 rosbag2: topics = [(name, type, rihs01, count)]."""
     import yaml
