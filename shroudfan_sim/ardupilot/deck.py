@@ -30,7 +30,7 @@ from ..scenarios.landing_report import TouchdownMonitor
 from ..sim.engine import FlightDeck
 from ..sim.simcore import InitialCondition, SimCore
 from ..model.slots import OUT, STATE
-from .flight import INTERLOCK_ON, FlightError, Session
+from .flight import FlightError, Session
 from .sitl import HOME
 
 __all__ = ["DECK_COLUMNS", "DeckFlight", "FlightError", "deck_landing", "plot"]
@@ -172,12 +172,6 @@ def deck_landing(sea_state=3, seed=0, instance=0, speedup=10.0, parm_path=None, 
         ms.wait(lambda: s.bridge.core is not None, 60.0, "the first servo packet")
         home_ned = s.bridge.home.copy()
         say(f"SITL connected; the vehicle rides the deck in sea state {sea_state}; arming")
-        ms.arm(120.0)
-        times["armed"] = s.t()
-        ms.rc8 = INTERLOCK_ON
-        ms.wait(lambda: s.bridge.rsc >= 0.6, 60.0, "the rotor run-up")
-        s.wait_sim(2.5, "the run-up to complete")
-        ms.takeoff(station)
         core = s.bridge.core
 
         def height():
@@ -186,6 +180,7 @@ def deck_landing(sea_state=3, seed=0, instance=0, speedup=10.0, parm_path=None, 
 
         force = lambda: core.OUT[0, OUT.I.contact_normal_force]  # noqa: E731
         rest = height()
+        times["armed"] = s.lift_off(station, lambda: height() - rest)
         # ArduPilot's take-off holds a ground-fixed position while the deck moves on under
         # it: the spot-following targets begin as soon as the feet are 0.3 m clear (a target
         # sent before the lift-off would cancel the take-off)

@@ -211,6 +211,30 @@ class Session:
     def position(self):
         return self.bridge.core.X[0, 0:3].copy()
 
+    def lift_off(self, height, climbed, tries=4):
+        """Arm, run the rotors up and command the take-off to ``height`` until ``climbed()``
+        (m) passes 0.3 m; the sim time it was armed at.  ArduPilot disarms by itself after
+        DISARM_DELAY s of sim time armed on the ground, and the driver's MAVLink commands
+        reach it in wall time: at a speedup, on a busy machine, a take-off command can find
+        it disarmed (a test flew nothing beside the parallel suite).  Then it is armed and
+        sent again, ``tries`` times at most."""
+        ms = self.mission
+        for _ in range(tries):
+            ms.rc8 = INTERLOCK_OFF
+            ms.arm(120.0)
+            t_armed = self.t()
+            ms.rc8 = INTERLOCK_ON
+            ms.wait(lambda: self.bridge.rsc >= 0.6 or not ms.armed(), 60.0, "the rotor run-up")
+            t_end = self.t() + 2.5  # the run-up to complete
+            ms.wait(lambda: self.t() >= t_end or not ms.armed(), 60.0, "the run-up")
+            if not ms.armed():
+                continue
+            ms.takeoff(height)
+            ms.wait(lambda: climbed() >= 0.3 or not ms.armed(), 60.0, "the lift-off")
+            if ms.armed():
+                return t_armed
+        raise FlightError(f"no lift-off in {tries} tries; ArduPilot said: {ms.texts[-6:]}")
+
     def wait_sim(self, seconds, what=None):
         t_end = self.t() + seconds
         self.mission.wait(lambda: self.t() >= t_end, 30.0 + 5.0 * seconds,
@@ -228,14 +252,9 @@ def circuit(plan=Plan(), instance=0, speedup=10.0, parm_path=None, binary=None, 
         ms.wait(lambda: s.bridge.core is not None, 60.0, "the first servo packet")
         start = s.position()
         say(f"SITL connected; arming (sim t {s.t():.1f} s)")
-        ms.arm(90.0)
-        t_armed = s.t()
-        ms.rc8 = INTERLOCK_ON
-        ms.wait(lambda: s.bridge.rsc >= 0.6, 60.0, "the rotor run-up")
-        s.wait_sim(2.5, "the run-up to complete")
-        say(f"armed at {t_armed:.1f} s, rotors run up; take-off to {plan.takeoff_height:g} m")
-        ms.takeoff(plan.takeoff_height)
         climb = lambda: start[2] - s.position()[2]  # noqa: E731 - c.g. rise (m)
+        t_armed = s.lift_off(plan.takeoff_height, climb)
+        say(f"armed at {t_armed:.1f} s, lifted off; take-off to {plan.takeoff_height:g} m")
         ms.wait(lambda: climb() >= plan.takeoff_height - 0.3, 120.0, "the take-off height")
         t_up = s.t()
         s.wait_sim(plan.hover_settle, "the hover to settle")
