@@ -593,8 +593,7 @@ class SimNode:
                 period = self.sub_steps * self.core.dt
                 t = self.core.t
                 self.publish_diagnostics()
-            if moved and not lockstep:
-                self._deliver_until(t, should_stop)
+            if moved and not lockstep and self._deliver_until(t, should_stop):
                 self.pacer.wait(t, period, should_stop)
             elif not moved and self._idle(left):
                 self.exit_code = 3
@@ -602,17 +601,23 @@ class SimNode:
         self.outbox.flush(everything=True)
 
     def _deliver_until(self, sim_time, should_stop):
-        """Publish the held messages as they fall due until ``sim_time`` is due (the pacer's
-        wait then does the accounting)."""
+        """Publish the held messages as they fall due until ``sim_time`` is due; True when
+        the pacer's wait is to follow (its accounting), False when the pace was restarted
+        meanwhile (a reset, a pause, a new real-time factor from another thread: waiting for
+        the old ``sim_time`` on the new pace would stall the run for that long)."""
+        start = self.pacer.wall_start
         target = self.pacer.due(sim_time)
         while target is not None and not should_stop():
+            if self.pacer.wall_start != start:
+                return False
             now = self.pacer.clock()
             wait = min(target - now, self.outbox.due_in())
             if target - now <= 0.0:
-                return
+                break
             if wait > 0.0:
                 time.sleep(min(wait, 0.05))
             self.outbox.flush()
+        return self.pacer.wall_start == start
 
     def _advance(self):
         """One publish period of integration (in lockstep only once its inputs are held),
