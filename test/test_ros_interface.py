@@ -213,6 +213,7 @@ def get_params(lis, node, names):
     return {n: parameter_value_to_python(v) for n, v in zip(names, r.values)}
 
 
+@pytest.mark.serial  # wall-clock timing: the sim rate at real-time factors 1 and 4
 def test_sim_node_parameters_through_the_services():
     from rcl_interfaces.srv import DescribeParameters
 
