@@ -37,12 +37,11 @@ land: setup
 	$(VENV)/bin/shroudfan-sim ros --scenario deck-landing --sea-state 4 --wind-over-deck 15,30 --real-time-factor 0 --out land_report
 
 # The whole suite (ROS nodes, command line, physics), after the lint: what .ci/run calls.
-# Three pytest-xdist workers on two cores (the ROS tests wait on discovery and processes;
-# each worker its own block of ROS domains: test/rosutil.domain_id; the
+# Two pytest-xdist workers (each its own block of ROS domains: test/rosutil.domain_id; the
 # tests of one xdist_group on one worker: the colcon workspace is built once), then
 # the tests marked serial alone: they measure wall-clock timing or load the machine on purpose.
 test: setup lint
-	$(PY) -m pytest -q -n 3 --dist loadgroup -m "not serial" test
+	$(PY) -m pytest -q -n 2 --dist loadgroup -m "not serial" test
 	$(PY) -m pytest -q -m serial test
 
 # The physics and model tests alone (no ROS processes, no subprocesses): seconds.

@@ -136,6 +136,9 @@ def _instance():
 
 
 @pytest.mark.slow
+# serial: ArduPilot takes the driver's MAVLink commands in wall time while it flies at a
+# speedup, so beside the parallel suite (two workers busy) the flight failed to climb
+@pytest.mark.serial
 def test_sitl_flies_the_circuit():
     """The real arducopter-heli arms, takes off to 3 m, hovers 20 s within 0.5 m, flies 10 m
     and lands, every figure from the simulator's states; SITL ended by its PID."""

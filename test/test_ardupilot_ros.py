@@ -35,6 +35,9 @@ def _read_bag(path):
 
 
 @pytest.mark.slow
+# serial: ArduPilot takes the driver's MAVLink commands in wall time while it flies at a
+# speedup, so beside the parallel suite (two workers busy) the flight failed to climb
+@pytest.mark.serial
 def test_ardupilot_flight_is_recorded_from_the_topics(tmp_path):
     binary = sitl_binary()
     if not os.access(binary, os.X_OK):
