@@ -52,7 +52,7 @@ class BagRecorder:
         self.storage = storage
         self.on_stop = on_stop or (lambda line: print(line, file=sys.stderr, flush=True))
         self.stopped = None
-        self.count = 0
+        self.count = 0  # messages handed on (none once the writer stopped)
         self._ids = {}
         self._buf = bytearray()
         self._last_push = time.monotonic()

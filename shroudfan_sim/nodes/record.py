@@ -68,7 +68,6 @@ class _Topics:
         self.node, self.bag, self.ns, self.topics, self.log = node, bag, namespace, topics, log
         self.subs = {}
         self.skipped = set()
-        self.count = 0
         self.last_heard = time.monotonic()
         self.silent = False
 
@@ -96,7 +95,6 @@ class _Topics:
 
             def cb(data, topic=name, msgtype=msgtype):
                 self.bag.write_raw(topic, msgtype, data, time.time_ns())
-                self.count += 1
                 self.last_heard = time.monotonic()
                 self.silent = False
 
@@ -179,4 +177,4 @@ def record(
         if own:
             node.destroy_node()
             rclpy.try_shutdown()
-    return subs.count, bag.stopped
+    return bag.count, bag.stopped
