@@ -45,6 +45,8 @@ for how long and whether they have a publisher at all; ``lockstep_timeout`` > 0 
 
 from __future__ import annotations
 
+import collections
+import struct
 import sys
 import threading
 import time
@@ -124,6 +126,8 @@ def inflow_values(row):
 # odom is the true state: its covariances' diagonal is a floor, (3.2e-5)^2 (m^2, rad^2, (m/s)^2,
 # (rad/s)^2), far below any sensor's error, not 0 (which estimators take for a singular input)
 ODOM_VARIANCE = 1e-9
+RECORDED_STAMPS = 64  # input stamps remembered per topic, so a repeat is not recorded again
+_HEADER_STAMP = struct.Struct("<iI")  # a header stamp: offset 4 of its CDR (after encapsulation)
 POSE = "geometry_msgs/msg/PoseStamped"
 TWIST = "geometry_msgs/msg/TwistStamped"
 WRENCH_TOPICS = (
@@ -339,11 +343,20 @@ class SimNode:
 
         name = self.node.resolve_topic_name(topic)
         msgtype = {"controls": "sensor_msgs/msg/JointState", "deck_pose": POSE, "wind": TWIST}
+        # a stamp recorded once: the copies a participant sends again (answers to a repeated
+        # state) come as often as the wall clock makes sim_node wait, so keeping them made the
+        # bag depend on the machine's load; the last RECORDED_STAMPS stamps are remembered
+        seen, order = set(), collections.deque()
 
         def cb(msg):
-            sec, nsec = self._stamp()
             data = msg if isinstance(msg, bytes) else serialize_message(msg)
-            if len(data) <= MAX_CONTROLS_BYTES or topic != "controls":
+            stamp = _HEADER_STAMP.unpack_from(data, 4) if len(data) >= 12 else None
+            if stamp not in seen and (len(data) <= MAX_CONTROLS_BYTES or topic != "controls"):
+                seen.add(stamp)
+                order.append(stamp)
+                if len(order) > RECORDED_STAMPS:
+                    seen.discard(order.popleft())
+                sec, nsec = self._stamp()
                 self.recorder.write_raw(name, msgtype[topic], data, sec * 1000000000 + nsec)
             callback(msg)
 
