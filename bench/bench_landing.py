@@ -3,7 +3,7 @@
 nothing (machines are noisy).
 
     python bench/bench_landing.py [--sizes 1,16,32,64] [--rounds 1] [--profile 32]
-                                  [--duration S]
+                                  [--duration S] [--campaign SEEDS] [--workers 2] [--chunk C]
 
 Cases: the default scenario (config/landing.yaml, LandingCase defaults: wind over the deck
 from 30 deg to starboard, no dispersions) across sea states 3, 4, 5 and wind-over-deck
@@ -16,7 +16,12 @@ Figures:
      process, designed before the timing), flying, the reports), best of --rounds;
   2. with --profile N: a cProfile breakdown of one N-landing batch by function (own time and
      cumulative time of the 25 costliest functions, and the share of the compiled kernel
-     dynamics.step_batch).
+     dynamics.step_batch);
+  3. with --campaign SEEDS: landings/s of a campaign (campaign.run, the embedded LocalCluster
+     of --workers processes, chunks of --chunk) over sea states 3, 4, 5, wind over the deck
+     0-30 m/s every 5 and -90-90 deg every 30 (147 cells, the full campaign's mix of
+     speeds), SEEDS seeds a cell, into a temporary directory: wall time (cluster start
+     included), landings/s, the workers' mean fly_batch s per landing, the load average.
 """
 
 from __future__ import annotations
@@ -92,13 +97,46 @@ def profile(cfg, n, top=25):
         print(x)
 
 
+def campaign(seeds, workers, chunk, duration):
+    """Fly the bench campaign on the embedded cluster; print its figures."""
+    import tempfile
+
+    from shroudfan_sim.scenarios import campaign as cmp
+
+    spec = cmp.Spec(
+        sea_states=(3, 4, 5),
+        wod_speeds=SPEEDS,
+        wod_directions=(-90.0, -60.0, -30.0, 0.0, 30.0, 60.0, 90.0),
+        seeds=seeds,
+        chunk=chunk,
+        dispersions=cmp.load_dispersions(),
+        landing=config(duration),
+    )
+    with tempfile.TemporaryDirectory() as out:
+        s = cmp.run(spec, out, workers=workers, progress=False)
+    print(
+        f"\ncampaign: {s.landings} landings in {s.chunks} chunks of {chunk}, {workers} workers: "
+        f"{s.wall_s:.1f} s wall, {s.landings / s.wall_s:.2f} landings/s, "
+        f"fly_batch {s.worker_wall_s / s.landings:.3f} s per landing (worker mean), "
+        f"{s.passed} passed; load average {os.getloadavg()[0]:.2f}"
+    )
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--sizes", default="1,16,32,64", help="batch sizes (comma list)")
     ap.add_argument("--rounds", type=int, default=1, help="runs per size (best taken)")
     ap.add_argument("--profile", type=int, default=32, help="profile a batch of N (0: none)")
     ap.add_argument("--duration", type=float, default=0.0, help="scenario length (0: config)")
+    ap.add_argument("--campaign", type=int, default=0, help="campaign of N seeds a cell")
+    ap.add_argument("--workers", type=int, default=2, help="campaign worker processes")
+    ap.add_argument("--chunk", type=int, default=0, help="campaign chunk (0: the default)")
     a = ap.parse_args(argv)
+    if a.campaign:
+        from shroudfan_sim.scenarios.campaign import DEFAULT_CHUNK
+
+        campaign(a.campaign, a.workers, a.chunk or DEFAULT_CHUNK, a.duration)
+        return
     cfg = config(a.duration)
     sizes = [int(x) for x in a.sizes.split(",") if x]
     warm(cfg, max(sizes + [a.profile]))
