@@ -1,10 +1,12 @@
 """Frames per second of the lockstep pair, ArduPilot SITL (arducopter-heli) and the bridge:
 at --speedup 1 (real time: the frame rate itself) and as fast as the pair can go (--speedup
 1000, a ceiling nobody reaches), for the shipped parameter file (200 Hz frames, 100 Hz loop)
-and for a 400 Hz / 200 Hz variant; and the bridge alone (packets made here, no SITL).  In
-every SITL run the vehicle sits on flat ground while ArduPilot boots (EKF, GPS): the bridge's
-cost per frame does not depend on the flight, SITL's hardly.  The machine's load is printed
-with the figures (the pair shares the cores with whatever else runs).
+and for a 400 Hz / 200 Hz variant; as fast as it can with the flight driver in the lockstep
+too (flight.Session: it looks at MAVLink every 0.05 s of sim time while the pair stands); and
+the bridge alone (packets made here, no SITL).  In every SITL run the vehicle sits on flat
+ground while ArduPilot boots (EKF, GPS): the bridge's cost per frame does not depend on the
+flight, SITL's hardly.  The machine's load is printed with the figures (the pair shares the
+cores with whatever else runs).
 
     .venv/bin/python bench/bench_ardupilot.py [--seconds 15] [--instance 90]
 """
@@ -44,16 +46,27 @@ def variant(rate, loop):
     return path
 
 
-def pair(parm, speedup, seconds, instance):
-    """(frames per second of wall time, sim seconds per wall second) after a 3 s warm-up."""
+def pair(parm, speedup, seconds, instance, driver):
+    """(frames per second of wall time, sim seconds per wall second) after a 3 s warm-up; with
+    ``driver`` the flight driver is in the lockstep (it looks at MAVLink every 0.05 s of sim
+    time while the pair stands: bridge.Gate), else the gate is open (the pair alone)."""
     with Session(flat_ground_core(), parm, instance=instance, speedup=speedup) as s:
-        s.mission.wait(lambda: s.bridge.core is not None, 60.0, "the first packet")
-        time.sleep(3.0)
+        ms = s.mission
+        if not driver:
+            s.gate.open()
+
+        def run(wall):
+            end = time.perf_counter() + wall
+            if driver:
+                ms.wait(lambda: time.perf_counter() > end, wall + 60.0, "the bench")
+            else:
+                while time.perf_counter() < end:
+                    ms.pump()
+                    time.sleep(0.05)
+
+        run(3.0)
         n0, t0, w0 = s.bridge.lock.counters.stepped, s.t(), time.perf_counter()
-        end = w0 + seconds
-        while time.perf_counter() < end:
-            s.mission.pump()
-            time.sleep(0.05)
+        run(seconds)
         n1, t1, w1 = s.bridge.lock.counters.stepped, s.t(), time.perf_counter()
     return (n1 - n0) / (w1 - w0), (t1 - t0) / (w1 - w0)
 
@@ -86,9 +99,10 @@ def main():
     for rate, loop in ((200.0, 100.0), (400.0, 200.0)):
         parm = variant(rate, loop)
         try:
-            for speedup in (1.0, 1000.0):
-                fps, rtf = pair(parm, speedup, a.seconds, a.instance)
-                print(f"pair, {rate:g} Hz frames / {loop:g} Hz loop, --speedup {speedup:g}: "
+            for speedup, driver in ((1.0, False), (1000.0, False), (1000.0, True)):
+                fps, rtf = pair(parm, speedup, a.seconds, a.instance, driver)
+                who = "pair + driver in the lockstep" if driver else "pair"
+                print(f"{who}, {rate:g} Hz frames / {loop:g} Hz loop, --speedup {speedup:g}: "
                       f"{fps:.0f} frames/s, {rtf:.2f} x real time "
                       f"(load {os.getloadavg()[0]:.1f})", flush=True)
         finally:

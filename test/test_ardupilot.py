@@ -6,6 +6,7 @@ circuit, checked from the simulator's states."""
 import json
 import math
 import os
+import time
 
 import numpy as np
 import pytest
@@ -115,8 +116,14 @@ def test_bridge_steps_one_frame_per_packet_and_answers_json():
     assert np.allclose(s["position"], 0.0, atol=0.01)
     # the laser 0.10 m below the c.g., the c.g. 0.195 m over the ground: 0.10 m (1 cm steps)
     assert s["rng_1"] == pytest.approx(0.10, abs=0.04)
-    # a repeat is answered alike and not stepped; a jump is stepped, counted and said
+    # a repeat read at once crossed the answer (SITL sent it before the answer came): not
+    # answered again, which would hand SITL a stale state for its next frame; a repeat
+    # RESEND_GAP s after the answer (the answer was lost) is answered alike; neither stepped
+    assert b.answer(br.encode(200, 450, idle)) is None and b.lock.counters.crossed == 1
+    now = b.clock()
+    b.clock = lambda: now + br.RESEND_GAP
     assert b.answer(br.encode(200, 450, idle)) == line and b.core.steps == 400
+    # a jump is stepped, counted and said
     b.answer(br.encode(200, 455, idle))
     assert b.core.steps == 405 and b.lock.counters.lost == 4
     assert any("4 frame(s) lost" in text for text in log)
@@ -129,6 +136,99 @@ def test_bridge_steps_one_frame_per_packet_and_answers_json():
     assert b.core.steps == 0 and b.lock.counters.restarts == 1
 
 
+class _Peer:
+    """SITL's side of the JSON protocol (SIM_JSON.cpp): one servo packet per frame, the next
+    once the answer came, the same again after ``resend`` s without one; every answer's
+    timestamp is kept."""
+
+    def __init__(self, port, rate=200, resend=0.1):
+        import socket
+        import threading
+
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.settimeout(resend)
+        self.port, self.rate, self.stamps, self.resent = port, rate, [], 0
+        self.stop = threading.Event()
+        self.thread = threading.Thread(target=self._run, daemon=True)
+        cm = mixing.ControlMap(PARM, np.array([[-0.26, 0.26]] * 2 + [[-0.035, 0.45],
+                                                                    [-0.087, 0.087]]))
+        self.pwm = cm.pwm(0.0, 0.0, 0.08, 0.0)
+
+    def _run(self):
+        import socket
+
+        frame = 0
+        while not self.stop.is_set():
+            self.sock.sendto(br.encode(self.rate, frame, self.pwm), ("127.0.0.1", self.port))
+            while not self.stop.is_set():
+                try:
+                    data = self.sock.recv(4096)
+                except socket.timeout:
+                    self.resent += 1
+                    self.sock.sendto(br.encode(self.rate, frame, self.pwm),
+                                     ("127.0.0.1", self.port))
+                    continue
+                self.stamps.append(json.loads(data)["timestamp"])
+                break
+            frame += 1
+
+    def __enter__(self):
+        self.thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        self.stop.set()
+        self.thread.join(5.0)
+        self.sock.close()
+
+
+def _free_udp_port():
+    import socket
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_driver_acts_at_a_sim_time_whatever_its_wall_delay():
+    """The driver's lockstep (bridge.Gate): the bridge holds every tick of sim time until the
+    driver releases it, so a driver slowed by a busy machine (here: random sleeps of up to
+    40 ms between its looks, at a peer running as fast as it can) still sees the state and
+    acts at the tick it asked for; while it holds, the peer's resent copies are superseded and
+    answered once: every answer the peer reads is a new frame's (no stale state)."""
+    import random
+
+    from shroudfan_sim.ardupilot.sitl import BridgeThread
+
+    b = br.Bridge(flat_ground_core(), parm=PARM, rate=200.0, log=None)
+    b.gate.tick = 0.05
+    b.gate.engage()
+    port = _free_udp_port()
+    rng = random.Random(7)
+    seen = []
+    with BridgeThread(b, port), _Peer(port) as peer:
+        for target in (0.5, 1.0, 1.25):
+            while True:
+                assert b.gate.wait_held(30.0), "the bridge did not hold"
+                if b.core.t >= target - 1e-9:
+                    break
+                time.sleep(rng.uniform(0.0, 0.04))  # the load
+                b.gate.release()
+            seen.append(round(b.core.t, 9))
+        # a hold longer than the peer's resend period: its copies queue and are superseded
+        time.sleep(0.35)
+        resent = peer.resent
+        b.gate.release()
+        assert b.gate.wait_held(30.0)
+        b.gate.open()
+        time.sleep(0.2)
+    assert seen == [0.5, 1.0, 1.25]  # (without the gate the look came later: a wall delay)
+    steps = np.diff(peer.stamps)
+    assert np.allclose(steps, 1.0 / 200.0), steps[np.abs(steps - 0.005) > 1e-9]
+    assert resent >= 2 and b.lock.counters.superseded >= 2
+    assert b.lock.counters.holds >= 3
+
+
 def _instance():
     """A SITL instance of its own per pytest-xdist worker (ports 5760/9002 + 10 I)."""
     worker = os.environ.get("PYTEST_XDIST_WORKER", "gw0")
@@ -136,12 +236,12 @@ def _instance():
 
 
 @pytest.mark.slow
-# serial: ArduPilot takes the driver's MAVLink commands in wall time while it flies at a
-# speedup, so beside the parallel suite (two workers busy) the flight failed to climb
-@pytest.mark.serial
 def test_sitl_flies_the_circuit():
     """The real arducopter-heli arms, takes off to 3 m, hovers 20 s within 0.5 m, flies 10 m
-    and lands, every figure from the simulator's states; SITL ended by its PID."""
+    and lands, every figure from the simulator's states; SITL ended by its PID.  It runs in
+    the parallel part of the suite, beside the busy workers: the driver is in the lockstep
+    (bridge.Gate), so the load slows the flight and does not change it (before, with its
+    commands in wall time, it failed to climb there in two suite runs of three)."""
     binary = sitl_binary()
     if not os.access(binary, os.X_OK):
         pytest.skip(f"no ArduPilot SITL binary at {binary} (set {ENV_BINARY})")
@@ -158,6 +258,8 @@ def test_sitl_flies_the_circuit():
     assert north.max() > 9.5, detail
     f = res["frames"]
     assert f["stepped"] > 0.9 * res["sim_s"] * 200 and f["lost"] == 0, detail
+    # the driver looked every tick (holds) and armed and lifted off at its first try
+    assert f["holds"] > 0.9 * res["sim_s"] / 0.05 and res["lift_off_tries"] == 1, detail
     assert res["sitl"]["exit_code"] is not None, detail  # ended and reaped
     with pytest.raises(ProcessLookupError):
         os.kill(res["sitl"]["pid"], 0)

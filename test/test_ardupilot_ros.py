@@ -35,8 +35,9 @@ def _read_bag(path):
 
 
 @pytest.mark.slow
-# serial: ArduPilot takes the driver's MAVLink commands in wall time while it flies at a
-# speedup, so beside the parallel suite (two workers busy) the flight failed to climb
+# serial: this driver is outside the lockstep (the bridge runs in ardupilot_node's process,
+# not beside the driver as in flight.Session): its MAVLink commands come in wall time while
+# ArduPilot flies at a speedup, so beside the parallel suite the hop could miss its commands
 @pytest.mark.serial
 def test_ardupilot_flight_is_recorded_from_the_topics(tmp_path):
     binary = sitl_binary()

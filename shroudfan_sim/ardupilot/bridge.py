@@ -17,6 +17,20 @@ frames with the last controls so its time stays the frame count's; a frame count
 back (ArduPilot restarted, e.g. after a parameter reboot) restarts the flight from its initial
 state.
 
+A repeated frame is answered only when it comes RESEND_GAP s or more after the last answer:
+SITL sends a frame again when it has waited 1 s for the answer, so a copy read sooner crossed
+the answer on its way (it was sent before the answer came); answering it too would put a
+stale state in SITL's socket, read as the answer to its next frame (SIM_JSON.cpp reads one
+datagram per frame), and every later answer would be one frame late.  Of the datagrams queued
+when the bridge reads, only the newest is answered (the others are older copies).
+
+The driver's lockstep (``Gate``): a flight driver that reads ArduPilot's MAVLink and the
+simulator's state and sends commands (ardupilot/flight.py) stops the pair every ``tick`` s of
+sim time: the bridge holds after the answer that reaches the gate's limit and reads no packet
+until the driver releases it, and ArduPilot, waiting for the answer to its next packet, stands
+still too.  The driver's commands are sent while both stand and so are taken at a sim time,
+not at a wall time: a busy machine makes the flight slower, not different.
+
 The JSON state (SIM_JSON.cpp's keys; axes body FRD, NED from home, the model's own axes, so
 nothing is converted): ``timestamp`` (s, the frame time), ``imu.gyro`` (rad/s) and
 ``imu.accel_body`` (specific force, m/s^2: [0, 0, -9.81] at rest) from the IMU model
@@ -31,6 +45,7 @@ import math
 import socket
 import struct
 import sys
+import threading
 import time
 from dataclasses import dataclass, field
 
@@ -49,6 +64,7 @@ DEFAULT_RATE = 400.0  # Hz of physics frames without SIM_RATE_HZ in the paramete
 BASE_PORT = 9002  # SITL's JSON control port of instance 0 (+ 10 per -I)
 RANGE_NO_RETURN = 99.0  # m sent as rng_1 when the range model has no return (beyond its max)
 SAY_EVERY = 1.0  # s of wall time between two reports of lost frames
+RESEND_GAP = 0.5  # s of wall time: a repeated frame read sooner after an answer crossed it
 
 _POS, _VEL, _QUAT, _RATES = (STATE.slice(g) for g in ("position", "velocity", "quat", "rates"))
 _WIND = ENV.slice("wind")
@@ -86,6 +102,9 @@ class FrameCounters:
     lost: int = 0  # frames skipped by the frame count (stepped with the last controls)
     restarts: int = 0  # the frame count went back (SITL restarted): the flight restarted
     bad_packets: int = 0  # datagrams that are not servo packets (ignored, no answer)
+    crossed: int = 0  # repeated frames that crossed their answer (not answered again)
+    superseded: int = 0  # queued datagrams a newer one replaced before they were read
+    holds: int = 0  # times the bridge held for the driver (Gate)
 
 
 @dataclass
@@ -122,6 +141,51 @@ class Lockstep:
         return (self.last - self.first) * dt
 
 
+class Gate:
+    """The flight driver's lockstep with the bridge (see the module's text).  ``limit`` is the
+    sim time the bridge holds at (inf: it runs free; ``engage`` holds it at its next answer);
+    ``release`` lets it run ``tick`` s further; ``wait_held`` waits for the next hold."""
+
+    def __init__(self, tick=0.05):
+        self.tick = float(tick)
+        self.limit = math.inf
+        self.held = False
+        self.t = 0.0  # the sim time of the last hold
+        self._cv = threading.Condition()
+
+    def engage(self):
+        with self._cv:
+            self.limit = -math.inf
+
+    def open(self):
+        """Run free from now on (the driver is done)."""
+        with self._cv:
+            self.limit, self.held = math.inf, False
+            self._cv.notify_all()
+
+    def release(self):
+        with self._cv:
+            if self.held:
+                self.limit, self.held = self.t + self.tick, False
+                self._cv.notify_all()
+
+    def wait_held(self, timeout):
+        with self._cv:
+            return self._cv.wait_for(lambda: self.held, timeout)
+
+    def reached(self, t, stop=None, poll=0.1):
+        """The bridge answered the frame of sim time t: hold there while the driver acts, if
+        t is at the limit (True if it held)."""
+        with self._cv:
+            if t < self.limit - 1e-9:
+                return False
+            self.held, self.t = True, t
+            self._cv.notify_all()
+            while self.held and not (stop is not None and stop()):
+                self._cv.wait(poll)
+            return True
+
+
 class Bridge:
     """One vehicle served to ArduPilot: ``answer(packet bytes)`` -> the JSON line (bytes) or
     None.  ``make_core(rate, sensors)`` builds the SimCore of a flight at that rate with those
@@ -146,6 +210,9 @@ class Bridge:
         self.rsc = 0.0
         self.controls = np.zeros(4)
         self.measurements = {}  # the sensor samples delivered at the last frame
+        self.gate = Gate()  # runs free until a driver engages it
+        self.clock = time.monotonic  # wall clock of the resend rule (RESEND_GAP)
+        self._answered_at = -math.inf
 
     # -- the flight ----------------------------------------------------------------------
     def _start(self, rate):
@@ -224,10 +291,12 @@ class Bridge:
                 self._say(f"frame count went back (frame {frame}): ArduPilot restarted, so "
                           "does the flight")
             self._start(self.rate)
-            self._last_line = self.state_line()
-            return self._last_line
+            return self._answered(self.state_line())
         if n == 0:
-            return self._last_line
+            if self.clock() - self._answered_at < RESEND_GAP:
+                c.crossed += 1  # sent before our answer came: answering again would lag SITL
+                return None
+            return self._answered(self._last_line)
         if n > 1:
             self._say_lost()
         self.controls, self.rsc = self._map.controls(pwm)
@@ -241,8 +310,12 @@ class Bridge:
                 self._record()
             if self.on_frame is not None:
                 self.on_frame(self)
-        self._last_line = self.state_line()
-        return self._last_line
+        return self._answered(self.state_line())
+
+    def _answered(self, line):
+        self._last_line = line
+        self._answered_at = self.clock()
+        return line
 
     def _say(self, text):
         if self.log is not None:
@@ -269,11 +342,28 @@ class Bridge:
                     data, addr = sock.recvfrom(256)
                 except socket.timeout:
                     continue
+                data, addr = self._newest(sock, data, addr, timeout)
                 line = self.answer(data)
                 if line is not None:
                     sock.sendto(line, addr)
+                    if self.gate.reached(self.core.t, stop):
+                        self.lock.counters.holds += 1
         finally:
             sock.close()
+
+    def _newest(self, sock, data, addr, timeout):
+        """The newest of the datagrams queued (older copies of a frame SITL sent again while
+        the bridge held or was slow are superseded)."""
+        sock.settimeout(0.0)
+        try:
+            while True:
+                try:
+                    data, addr = sock.recvfrom(256)
+                except BlockingIOError:
+                    return data, addr
+                self.lock.counters.superseded += 1
+        finally:
+            sock.settimeout(timeout)
 
     HISTORY_COLUMNS = (
         "t", "north", "east", "down", "v_north", "v_east", "v_down", "roll", "pitch", "yaw",

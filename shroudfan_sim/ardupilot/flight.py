@@ -4,7 +4,14 @@ over MAVLink (pymavlink), its figures checked from the simulator's own states.
 ``circuit``: arm in GUIDED, rotor run-up (the RC8 motor interlock by RC override), take off to
 3 m, hover 20 s, fly to a waypoint 10 m north, LAND there.  Every figure comes from the bridge's
 record of SimCore's true state (Bridge.history: 50 Hz), not from ArduPilot's estimate.
-``Mission`` is the MAVLink side, reused by the deck landing (ardupilot/deck.py)."""
+``Mission`` is the MAVLink side, reused by the deck landing (ardupilot/deck.py).
+
+In a ``Session`` the driver is part of the lockstep (bridge.Gate): it waits in ticks of sim
+time (0.05 s), reading ArduPilot's MAVLink, judging its conditions and sending its commands
+while SITL and the simulator stand still; its renewals (the RC override) and retries (arming)
+go by sim time.  A flight at a speedup on a busy machine then takes longer in wall time and
+flies the same (without it the commands came in wall time: at a speedup of 50 a driver delayed
+0.2 s by the load came 10 s of sim time late, and ArduPilot had disarmed on the ground)."""
 
 from __future__ import annotations
 
@@ -18,9 +25,13 @@ from ..model.vehicle import Vehicle
 from ..sim.simcore import InitialCondition, SimCore
 from .bridge import DEFAULT_RATE, Bridge
 from .parm import default_parm_path, read_parm
-from .sitl import HOME, BridgeThread, Sitl, wait_for
+from .sitl import HOME, BridgeThread, Sitl
 
 IGNORE = 65535  # RC_CHANNELS_OVERRIDE: this channel not overridden (MAVLink 2)
+RC_RENEW = 0.2  # s between two RC overrides (of the mission's clock: sim time in a Session)
+ARM_RETRY = 1.0  # s between two arming attempts (the same clock)
+FIRST_STATE_TIMEOUT = 600.0  # s of wall time for the first answer (a first run compiles)
+TICK = 0.05  # s of sim time between two looks of the driver in a Session (the Gate's tick)
 INTERLOCK_OFF, INTERLOCK_ON = 1000, 2000  # RC8 PWM: motor interlock (heli rotor run)
 
 
@@ -43,14 +54,26 @@ class Plan:
 
 @dataclass
 class Mission:
-    """A MAVLink connection to SITL with the few commands a flight needs."""
+    """A MAVLink connection to SITL with the few commands a flight needs.  ``clock`` (s) times
+    its renewals and retries, ``advance()`` lets the flight go on between two looks of ``wait``
+    (a Session: the sim time and the next tick of the lockstep; alone: the wall clock and a
+    short sleep)."""
 
     port: int
     check: object = None  # callable raising if a participant died
     texts: list = field(default_factory=list)
     rc8: int = INTERLOCK_OFF
+    clock: object = time.monotonic
+    advance: object = None
 
     def connect(self, timeout=60.0):
+        """The TCP link, then ArduPilot's first heartbeat."""
+        self.open(timeout)
+        self.wait_heartbeat(timeout)
+        return self
+
+    def open(self, timeout=60.0):
+        """The TCP link (SITL sends its first servo packet once it has one)."""
         from pymavlink import mavutil
 
         end = time.monotonic() + timeout
@@ -66,9 +89,13 @@ class Mission:
                     raise FlightError(f"no MAVLink on TCP {self.port}")
                 time.sleep(0.2)
         self.mavutil = mavutil
-        self.m.wait_heartbeat(timeout=timeout)
-        self._last_rc = 0.0
+        self._last_rc = -math.inf
         return self
+
+    def wait_heartbeat(self, timeout=60.0):
+        # (in a Session SITL's first frame is held: the flight goes on from sim time 0 in the
+        # lockstep's ticks, so its heartbeat comes at a sim time, not a wall time)
+        self.wait(lambda: "HEARTBEAT" in self.m.messages, timeout, "ArduPilot's heartbeat")
 
     def pump(self):
         """Read what arrived (status texts kept) and renew the RC override."""
@@ -78,22 +105,31 @@ class Mission:
                 break
             if msg.get_type() == "STATUSTEXT":
                 self.texts.append(msg.text)
-        now = time.monotonic()
-        if now - self._last_rc > 0.2:
+        now = self.clock()
+        if not 0.0 <= now - self._last_rc < RC_RENEW:  # (a restarted flight's clock goes back)
             ch = [IGNORE] * 7 + [self.rc8]
             self.m.mav.rc_channels_override_send(self.m.target_system, self.m.target_component,
                                                  *ch)
             self._last_rc = now
 
     def wait(self, cond, timeout, what):
-        def poll():
+        """Look at ``cond()`` (MAVLink read first) until it is true, the flight going on between
+        two looks; a FlightError after ``timeout`` s of wall time (a guard against a stalled
+        participant: the flight's own limits are in sim time)."""
+        end = time.monotonic() + timeout
+        while True:
             self.pump()
-            return cond()
-
-        try:
-            wait_for(poll, timeout, what, check=self.check)
-        except TimeoutError as exc:
-            raise FlightError(f"{exc}; ArduPilot said: {self.texts[-6:]}") from None
+            if cond():
+                return
+            if self.check is not None:
+                self.check()
+            if time.monotonic() > end:
+                raise FlightError(f"timed out after {timeout:g} s waiting for {what}; "
+                                  f"ArduPilot said: {self.texts[-6:]}")
+            if self.advance is not None:
+                self.advance()
+            else:
+                time.sleep(0.02)
 
     def armed(self):
         hb = self.m.messages.get("HEARTBEAT")
@@ -104,15 +140,15 @@ class Mission:
 
     def arm(self, timeout):
         """GUIDED, interlock off, then arm (retried: the EKF needs its GPS first)."""
-        last = [0.0]
+        last = [-math.inf]
 
         def try_arm():
             if self.armed():
                 return True
-            if time.monotonic() - last[0] > 1.0:
+            if not 0.0 <= self.clock() - last[0] < ARM_RETRY:
                 self.mode("GUIDED")
                 self.m.arducopter_arm()
-                last[0] = time.monotonic()
+                last[0] = self.clock()
             return False
 
         self.wait(try_arm, timeout, "ArduPilot to arm")
@@ -175,6 +211,9 @@ class Session:
         parm = read_parm(self.parm_path)
         rate = rate or parm.get("SIM_RATE_HZ", DEFAULT_RATE)
         self.bridge = Bridge(make_core, parm=parm, rate=rate, sensor_seed=seed)
+        self.gate = self.bridge.gate
+        self.gate.tick = TICK
+        self.lift_off_tries = 0
         self.sitl = Sitl(self.parm_path, instance=instance, speedup=speedup, binary=binary,
                          home=home)
         self.thread = None
@@ -192,12 +231,26 @@ class Session:
 
     def __enter__(self):
         self.wall0 = time.monotonic()
+        self.gate.engage()  # the bridge holds at its first answer: the driver leads from t 0
         self.thread = BridgeThread(self.bridge, self.sitl.json_port).start()
         self.sitl.start()
-        self.mission = Mission(self.sitl.mavlink_port, check=self.check).connect()
+        ms = Mission(self.sitl.mavlink_port, check=self.check, clock=self.t,
+                     advance=self.advance)
+        self.mission = ms.open()
+        ms.wait(lambda: self.bridge.core is not None, FIRST_STATE_TIMEOUT,
+                "the simulator's first state (a first run compiles its kernels: "
+                "`shroudfan-sim warm` does it ahead)")
+        ms.wait_heartbeat()
         return self
 
+    def advance(self):
+        """The next tick of the lockstep: the bridge released, and back when it holds again
+        (or after 0.1 s of wall time, for the driver to check on the participants)."""
+        self.gate.release()
+        self.gate.wait_held(0.1)
+
     def __exit__(self, *exc):
+        self.gate.open()
         if self.mission is not None:
             self.mission.close()
         self.sitl.stop()
@@ -214,12 +267,12 @@ class Session:
     def lift_off(self, height, climbed, tries=4):
         """Arm, run the rotors up and command the take-off to ``height`` until ``climbed()``
         (m) passes 0.3 m; the sim time it was armed at.  ArduPilot disarms by itself after
-        DISARM_DELAY s of sim time armed on the ground, and the driver's MAVLink commands
-        reach it in wall time: at a speedup, on a busy machine, a take-off command can find
-        it disarmed (a test flew nothing beside the parallel suite).  Then it is armed and
-        sent again, ``tries`` times at most."""
+        DISARM_DELAY s of sim time armed on the ground; should the take-off find it disarmed
+        (its pre-flight checks may still refuse a first arming), it is armed and sent again,
+        ``tries`` times at most (in the lockstep one try is expected: ``lift_off_tries``)."""
         ms = self.mission
         for _ in range(tries):
+            self.lift_off_tries += 1
             ms.rc8 = INTERLOCK_OFF
             ms.arm(120.0)
             t_armed = self.t()
@@ -287,6 +340,7 @@ def circuit(plan=Plan(), instance=0, speedup=10.0, parm_path=None, binary=None, 
         t_armed=t_armed, t_up=t_up, t_hover=t_hover, t_hover_end=t_hover_end, t_wp=t_wp,
         t_ige=t_ige, t_ige_end=t_ige_end, t_land=t_land, t_disarm=t_disarm), vehicle.params.R)
     res["frames"] = vars(s.bridge.lock.counters).copy()
+    res["lift_off_tries"] = s.lift_off_tries
     res["sitl"] = {"pid": s.sitl.proc.pid, "exit_code": s.sitl.proc.returncode}
     res["wall_s"] = s.wall
     res["sim_s"] = float(hist[-1, 0])

@@ -17,7 +17,6 @@ import signal
 import subprocess
 import tempfile
 import threading
-import time
 
 from .bridge import BASE_PORT, Bridge
 
@@ -137,15 +136,3 @@ class BridgeThread:
 
     def __exit__(self, *exc):
         self.stop()
-
-
-def wait_for(cond, timeout, what, poll=0.02, check=None):
-    """Poll ``cond()`` until true; TimeoutError naming ``what`` after ``timeout`` s of wall
-    time (``check()`` is called each poll: it raises when a participant died)."""
-    end = time.monotonic() + timeout
-    while not cond():
-        if check is not None:
-            check()
-        if time.monotonic() > end:
-            raise TimeoutError(f"timed out after {timeout:g} s waiting for {what}")
-        time.sleep(poll)
