@@ -41,8 +41,8 @@ land: setup
 # tests of one xdist_group on one worker: the colcon workspace is built once), then
 # the tests marked serial alone: they measure wall-clock timing or load the machine on purpose.
 test: setup lint
-	$(PY) -m pytest -q -n 2 --dist loadgroup -m "not serial" test
-	$(PY) -m pytest -q -m serial test
+	$(PY) -m pytest -q -n 2 --dist loadgroup -m "not serial" --durations=25 test
+	$(PY) -m pytest -q -m serial --durations=10 test
 
 # The physics and model tests alone (no ROS processes, no subprocesses): seconds.
 test-fast: setup
