@@ -265,6 +265,25 @@ def test_sitl_flies_the_circuit():
         os.kill(res["sitl"]["pid"], 0)
 
 
+def test_the_sitl_binary_is_found_as_a_user_has_it(tmp_path, monkeypatch):
+    """$SHROUDFAN_ARDUPILOT_SITL first, then arducopter-heli on the PATH (an installed package
+    has no ../shared beside it), then the source checkout's neighbour."""
+    from shroudfan_sim.ardupilot import sitl
+
+    exe = tmp_path / "bin" / "arducopter-heli"
+    exe.parent.mkdir()
+    exe.write_text("#!/bin/sh\n")
+    exe.chmod(0o755)
+    monkeypatch.delenv(ENV_BINARY, raising=False)
+    monkeypatch.setenv("PATH", str(exe.parent))
+    assert sitl_binary() == str(exe)
+    monkeypatch.setenv(ENV_BINARY, "/opt/ap/arducopter-heli")
+    assert sitl_binary() == "/opt/ap/arducopter-heli"
+    monkeypatch.delenv(ENV_BINARY)
+    monkeypatch.setenv("PATH", str(tmp_path / "empty"))
+    assert sitl_binary() == sitl.default_binary()
+
+
 def test_cli_errors_are_one_line(tmp_path, capsys):
     from shroudfan_sim.cli.main import main
 

@@ -1,8 +1,9 @@
 """The ArduPilot SITL process (``arducopter-heli --model JSON``) and its ports, started and
 ended by PID; the bridge served beside it in a thread.
 
-The binary is $SHROUDFAN_ARDUPILOT_SITL, else ../shared/ardupilot/arducopter-heli beside the
-repository (ArduPilot's ``./waf configure --board sitl && ./waf heli``).  Instance I (``-I``)
+The binary is $SHROUDFAN_ARDUPILOT_SITL, else arducopter-heli on the PATH, else
+../shared/ardupilot/arducopter-heli beside the repository (ArduPilot's ``./waf configure
+--board sitl && ./waf heli`` builds it as build/sitl/bin/arducopter-heli).  Instance I (``-I``)
 moves every port by 10 I: MAVLink TCP 5760 + 10 I, the JSON servo packets to UDP 9002 + 10 I.
 SITL runs in a fresh directory (its eeprom.bin, logs), so the parameter file's values are the
 defaults it boots with; after a parameter reboot it may ignore SIGTERM: ``stop`` sends
@@ -21,6 +22,7 @@ import threading
 from .bridge import BASE_PORT, Bridge
 
 ENV_BINARY = "SHROUDFAN_ARDUPILOT_SITL"
+BINARY_NAME = "arducopter-heli"
 MAVLINK_BASE_PORT = 5760
 # the odom origin of config/sensors.yaml (fix.origin): lat, lon (deg), alt (m), heading (deg)
 HOME = (38.2861, -76.4117, 0.0, 0.0)
@@ -29,13 +31,15 @@ HOME = (38.2861, -76.4117, 0.0, 0.0)
 def default_binary():
     here = os.path.dirname(os.path.abspath(__file__))
     return os.path.normpath(
-        os.path.join(here, "..", "..", "..", "shared", "ardupilot", "arducopter-heli")
+        os.path.join(here, "..", "..", "..", "shared", "ardupilot", BINARY_NAME)
     )
 
 
 def sitl_binary():
-    """The SITL binary to run (the environment variable's, else the default path)."""
-    return os.environ.get(ENV_BINARY) or default_binary()
+    """The SITL binary to run: $SHROUDFAN_ARDUPILOT_SITL, else ``arducopter-heli`` on the
+    PATH, else ../shared/ardupilot/arducopter-heli beside the repository (a source checkout;
+    an installed copy of the package has no such neighbour)."""
+    return os.environ.get(ENV_BINARY) or shutil.which(BINARY_NAME) or default_binary()
 
 
 class Sitl:

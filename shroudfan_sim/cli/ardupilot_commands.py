@@ -74,8 +74,8 @@ def _common(p):
 
 def _sitl(p):
     p.add_argument("--sitl", default=None, metavar="PATH",
-                   help="arducopter-heli (default $SHROUDFAN_ARDUPILOT_SITL, else "
-                   "../shared/ardupilot/arducopter-heli)")
+                   help="arducopter-heli (default $SHROUDFAN_ARDUPILOT_SITL, else arducopter-heli "
+                   "on the PATH, else ../shared/ardupilot/arducopter-heli)")
     p.add_argument("--speedup", type=finite("--speedup", 0.1, 1000.0), default=10.0,
                    help="SITL's --speedup: a ceiling, the lockstep pair runs as fast as it can")
 
@@ -106,7 +106,8 @@ def _binary(a):
     path = a.sitl or sitl_binary()
     if not os.path.isfile(path) or not os.access(path, os.X_OK):
         raise CliError(f"--sitl '{path}': no executable ArduPilot SITL there (build it: "
-                       "docs/ardupilot.md, or set SHROUDFAN_ARDUPILOT_SITL)")
+                       "docs/ardupilot.md; --sitl PATH, SHROUDFAN_ARDUPILOT_SITL or "
+                       "arducopter-heli on the PATH)")
     return path
 
 
