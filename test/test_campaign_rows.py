@@ -43,7 +43,7 @@ def differences(before, after):
 
 @pytest.fixture(scope="module")
 def rows_now():
-    return rec.rows()
+    return json.loads(json.dumps(rec.rows()))  # as the fixture was written
 
 
 def test_the_rows_are_those_recorded_before(rows_now):

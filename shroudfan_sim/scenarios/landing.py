@@ -38,8 +38,9 @@ from ..world import wind as windmod
 from ..model.frames import euler_to_dcm, quat_to_dcm_batch, tilt_from_dcm
 from ..model.params import ParameterError, config_file, read_yaml, validate_leaves
 from ..model.schema import Field, finite, interval, nonneg, open_interval, positive, within
-from ..sim.engine import Engine, FlightDeck, sample_wind
+from ..sim.engine import Engine, FlightDeck
 from ..world.sensors import DeckRelative
+from ..world.wind_batch import WindBatch
 from ..model.slots import CONTROLS, ENV, OUT, STATE
 from ..model.vehicle import Vehicle, make_env, make_state
 from .landing_report import HISTORY, TouchdownMonitor, gear_limit_load, history_of
@@ -390,7 +391,7 @@ def fly_batch(cases, vehicle=None, config=None, record=False, progress=None):
     noise = np.array([c.sensor_noise for c in cases], dtype=float)  # each case's scale
     sensor = DeckRelative(n=n, seed=[c.seed for c in cases], noise=noise)
     mon = TouchdownMonitor(veh, n, cfg)
-    winds = [ev.wind for ev in envs]
+    winds = WindBatch([ev.wind for ev in envs])  # the batch's turbulence, one call a step
     OUTS = np.zeros((n, OUT.N))
     U = ap.U.copy()
     engine = Engine(veh, 1.0 / rate)
@@ -413,7 +414,7 @@ def fly_batch(cases, vehicle=None, config=None, record=False, progress=None):
         # the environment rows: the deck or the sea under the vehicle, the wind at it
         over = deck.over(Xa[:, _POS], spot_a[0], spot_a[3])
         Ea[:, _GROUND] = deck.ground(over, spots.plane[k, a])
-        sample_wind(Ea, Xa, t, [winds[i] for i in a])
+        winds.sample(Ea, Xa, t, a)
         # the sensor: vehicle pose in the deck frame, with noise and latency
         sensor.sample(t, X, spot_pos, spots.quat[k])
         for _stamp, pos_deck, _q in sensor.pop(t):

@@ -194,7 +194,7 @@ def _int_tm_e2t(m, d):
 
 
 # _EXP_SERIES[j] / (m + j + 1) of _int_tm_e2t, m = 0, 1, 2, highest j first
-_TAYLOR = [tuple(_EXP_SERIES[j] / (m + j + 1) for j in range(9, -1, -1)) for m in range(3)]
+TAYLOR = [tuple(_EXP_SERIES[j] / (m + j + 1) for j in range(9, -1, -1)) for m in range(3)]
 
 
 def _int_e2t_all(d):
@@ -203,7 +203,7 @@ def _int_e2t_all(d):
     if d >= 0.05:
         return _int_tm_e2t(2, d), _int_tm_e2t(1, d), _int_tm_e2t(0, d)
     a0 = a1 = a2 = 0.0
-    for c0, c1, c2 in zip(*_TAYLOR):
+    for c0, c1, c2 in zip(*TAYLOR):
         a0 = a0 * d + c0
         a1 = a1 * d + c1
         a2 = a2 * d + c2
