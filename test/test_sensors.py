@@ -13,7 +13,7 @@ from shroudfan_sim.model import ground as gnd
 from shroudfan_sim.world import sensors as sen
 from shroudfan_sim.model.atmosphere import G0
 from shroudfan_sim.model.params import ParameterError
-from shroudfan_sim.model.slots import OUT, STATE
+from shroudfan_sim.model.slots import GROUND, OUT, STATE
 from shroudfan_sim.model.vehicle import Vehicle, make_env, make_state
 from shroudfan_sim.sim.simcore import InitialCondition, SimCore, deck_quaternion_enu
 
@@ -408,3 +408,85 @@ def test_noise_scale_per_vehicle_multiplies_every_error():
     np.testing.assert_allclose(e[:, 2], 2.5 * e[:, 1], rtol=1e-12, atol=1e-15)
     with pytest.raises(ValueError):
         DeckRelative(n=2, noise=np.array([1.0, -1.0]))
+
+
+# --- the compiled sample arithmetic against the numpy forms it replaced --------------------
+def _random_rows(rng, n):
+    X = states(n)
+    X[:, _POS] = rng.normal(0.0, 5.0, (n, 3))
+    q = rng.normal(size=(n, 4))
+    X[:, _QUAT] = q / np.linalg.norm(q, axis=1, keepdims=True)
+    X[:, STATE.slice("rates")] = rng.normal(0.0, 1.0, (n, 3))
+    return X
+
+
+def test_noise_blocks_are_the_generators_single_draws_in_order():
+    """Noise draws its Generators in blocks: the numbers, in order, of the single draws of
+    shapes (4, 3), (), (3,) it replaces, for one vehicle and for several, scaled per vehicle."""
+    for n, seed, scale in ((1, 7, 1.0), (3, 7, np.array([0.0, 1.0, 2.5])), (2, [4, 9], 1.0)):
+        noise = sen.Noise(n, seed, stream=1, scale=scale)
+        one = np.ndim(seed) == 0
+        seeds = [(seed, 1, i) for i in range(n)] if one else [(s, 1, 0) for s in seed]
+        ref = [np.random.default_rng(e) for e in seeds]
+        scale = np.broadcast_to(scale, (n,))
+        for k in range(2000):
+            shape = ((4, 3), (), (3,))[k % 3]
+            got = noise.normal(*shape)
+            want = np.stack([g.standard_normal(shape) * s for g, s in zip(ref, scale)])
+            assert got.tobytes() == want.tobytes(), (n, k)
+
+
+def test_compiled_sensor_arithmetic_is_the_numpy_forms():
+    """sensor_kernels against the numpy expressions of model.frames: the IMU and the
+    deck-relative pose bit for bit; the range to an ulp of the mount lever (numpy's C @ m
+    goes through BLAS, fused otherwise) before the range's 1 cm resolution."""
+    from shroudfan_sim.world import sensor_kernels as kern
+
+    rng = np.random.default_rng(5)
+    n = 400
+    X = _random_rows(rng, n)
+    # IMU: f = F / m + b_a + sigma_a z0, w = omega + b_g + sigma_g z1, b += K sqrt(dt) z2, z3
+    F, m, z = rng.normal(0, 30, (n, 3)), rng.uniform(5, 10, n), rng.normal(size=(n, 4, 3))
+    ab, gb = rng.normal(0, 0.02, (n, 3)), rng.normal(0, 1e-3, (n, 3))
+    f, w = np.empty((n, 3)), np.empty((n, 3))
+    ab2, gb2 = ab.copy(), gb.copy()
+    kern.imu(F, X[:, STATE.slice("rates")], m, 0.03, 0.002, True, 1e-3 * 0.05, 2e-6 * 0.05,
+             z.reshape(n, 12), ab2, gb2, f, w)
+    assert f.tobytes() == (F / m[:, None] + ab + 0.03 * z[:, 0]).tobytes()
+    assert w.tobytes() == (X[:, STATE.slice("rates")] + gb + 0.002 * z[:, 1]).tobytes()
+    assert ab2.tobytes() == (ab + 1e-3 * 0.05 * z[:, 2]).tobytes()
+    assert gb2.tobytes() == (gb + 2e-6 * 0.05 * z[:, 3]).tobytes()
+    # deck-relative: C_deck^T (p - spot), canonical(conj(q_deck) q), then the white rotation
+    spot, qd = rng.normal(0, 4, (n, 3)), rng.normal(size=(n, 4))
+    pos, q = sen.DeckRelative.exact(X, spot, qd)
+    C = frames.quat_to_dcm_batch(qd)
+    assert pos.tobytes() == np.einsum("nji,nj->ni", C, X[:, _POS] - spot).tobytes()
+    want = frames.quat_canonical(frames.quat_mul(frames.quat_conj(qd), X[:, _QUAT]))
+    assert q.tobytes() == want.tobytes()
+    e, zz = rng.normal(0, 0.1, (n, 3)), rng.normal(size=(n, 6))
+    p2, q2 = pos.copy(), q.copy()
+    kern.deck_errors(p2, q2, e, 0.02, 0.01, zz)
+    assert p2.tobytes() == (pos + e + 0.02 * zz[:, :3]).tobytes()
+    want = frames.quat_canonical(frames.quat_mul(q, frames.quat_from_rotvec(0.01 * zz[:, 3:])))
+    assert q2.tobytes() == want.tobytes()
+    # range: the numpy geometry of the beam, over planes of every tilt, some of them missed
+    v = sen.load_config(overrides={"range.resolution": 0.0})
+    r = sen.Range(v, n=n, noise=False)
+    nrm = rng.normal(size=(n, 3)) + [0.0, 0.0, 3.0]  # decks tilted up to ~50 deg, some beyond
+    nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
+    X[:, _QUAT] = frames.quat_canonical(rng.normal(size=(n, 4)) * [4.0, 1.0, 1.0, 1.0])
+    spots = rng.normal(0, 3, (n, 3)) + [0.0, 0.0, 4.0]  # mostly below the vehicles
+    env = np.stack([make_env(gnd.plane(p, k)) for p, k in zip(spots, nrm)])
+    got = r.true_range(X, env)
+    Cb = frames.quat_to_dcm_batch(X[:, _QUAT])
+    point = np.array([gnd.plane(p, k)[GROUND.slice("point")] for p, k in zip(spots, nrm)])
+    h = np.einsum("ij,ij->i", point - (X[:, _POS] + Cb @ r.mount), nrm)
+    inc = np.arccos(np.clip(np.einsum("ij,ij->i", Cb[:, :, 2], nrm), -1.0, 1.0))
+    ce = np.cos(np.maximum(inc - 0.5 * r.field_of_view, 0.0))
+    ok = (inc <= r.max_incidence) & (ce > 0.0)
+    want = np.where(ok, np.where(h > 0.0, h / np.where(ok, ce, 1.0), -math.inf), math.inf)
+    assert 100 < np.isfinite(want).sum() < n - 20
+    np.testing.assert_array_equal(np.isfinite(got), np.isfinite(want))
+    np.testing.assert_array_equal(got[~np.isfinite(got)], want[~np.isfinite(want)])
+    fin = np.isfinite(got)
+    assert np.all(np.abs(got[fin] - want[fin]) <= 4e-15 * (1.0 + np.abs(want[fin])))

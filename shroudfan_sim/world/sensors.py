@@ -62,11 +62,12 @@ from ..model.schema import (
     with_values,
     within,
 )
-from ..model.frames import quat_canonical, quat_conj, quat_from_rotvec, quat_mul, quat_to_dcm_batch
 from ..model.slots import ENV, GROUND, OUT, STATE
+from . import sensor_kernels as kern
 
 T_EPS = 1e-9  # s: a time within this of a sample or delivery time has reached it
 QUEUE_MAX = 65536  # measurements a sensor holds for pop; the oldest go beyond (nobody pops)
+NOISE_BLOCK = 4096  # normal draws a vehicle's Generator gives at once (Noise.take)
 
 _POS, _VEL, _QUAT, _RATES = (STATE.slice(g) for g in ("position", "velocity", "quat", "rates"))
 _FORCE = OUT.slice("total_force")
@@ -236,10 +237,18 @@ def _enu_rotation(lat, lon):
     return np.array([[-so, co, 0.0], [-sl * co, -sl * so, cl], [cl * co, cl * so, sl]])
 
 
-def enu_to_ecef(enu, origin):
-    """ECEF (..., 3) of local ENU (..., 3) m about origin = (lat deg, lon deg, h m)."""
+def enu_frame(origin):
+    """(ECEF (3,) of origin = (lat deg, lon deg, h m), its ECEF -> ENU matrix): what the ENU
+    conversions about one origin compute first (a sensor keeps it)."""
     lat, lon = math.radians(origin[0]), math.radians(origin[1])
-    return geodetic_to_ecef(lat, lon, origin[2]) + np.asarray(enu) @ _enu_rotation(lat, lon)
+    return geodetic_to_ecef(lat, lon, origin[2]), _enu_rotation(lat, lon)
+
+
+def enu_to_ecef(enu, origin, frame=None):
+    """ECEF (..., 3) of local ENU (..., 3) m about origin = (lat deg, lon deg, h m) (``frame``:
+    its enu_frame, if kept)."""
+    ecef0, R = enu_frame(origin) if frame is None else frame
+    return ecef0 + np.asarray(enu) @ R
 
 
 def ecef_to_enu(xyz, origin):
@@ -249,9 +258,9 @@ def ecef_to_enu(xyz, origin):
     return d @ _enu_rotation(lat, lon).T
 
 
-def enu_to_geodetic(enu, origin):
+def enu_to_geodetic(enu, origin, frame=None):
     """(lat deg, lon deg, h m) of local ENU (..., 3) m about origin (lat deg, lon deg, h m)."""
-    lat, lon, h = ecef_to_geodetic(enu_to_ecef(enu, origin))
+    lat, lon, h = ecef_to_geodetic(enu_to_ecef(enu, origin, frame))
     return np.degrees(lat), np.degrees(lon), h
 
 
@@ -265,7 +274,9 @@ class Noise:
     """One numpy Generator per vehicle for one sensor -- reproducible, independent between
     vehicles and between sensors: with one integer ``seed`` vehicle i draws from the entropy
     (seed, stream, i); with one seed per vehicle, vehicle i from (seed_i, stream, 0) (equal
-    seeds, equal noise)."""
+    seeds, equal noise).  The draws come from each Generator in blocks (NOISE_BLOCK per
+    vehicle; numpy's standard_normal gives a block the same numbers, in order, as the
+    single draws it replaces) and are handed out in order: ``take``."""
 
     def __init__(self, n, seed, stream, enabled=True, scale=1.0):
         seeds = np.asarray(seed, dtype=np.int64)
@@ -283,18 +294,32 @@ class Noise:
         # per-vehicle multiplier of every error (a dispersion of the sensor quality)
         self.scale = np.broadcast_to(np.asarray(scale, dtype=float), (n,)).copy()
         self._scaled = bool(np.any(self.scale != 1.0))
+        self._block = max(64, min(NOISE_BLOCK, 262144 // n))
+        self._buf = np.zeros((n, 0))
+        self._pos = 0
+
+    def take(self, count):
+        """(N, count) the next draws of every vehicle (standard normal times the vehicle's
+        scale; zeros when off): a view, to be read, not written."""
+        if not self.enabled:
+            return np.zeros((self.n, count))
+        pos = self._pos
+        if pos + count > self._buf.shape[1]:
+            size = max(self._block, count)
+            if self.n == 1:
+                d = self.rngs[0].standard_normal((1, size))
+            else:
+                d = np.stack([g.standard_normal(size) for g in self.rngs])
+            if self._scaled:
+                d *= self.scale[:, None]
+            self._buf = np.concatenate([self._buf[:, pos:], d], axis=1)
+            pos = 0
+        self._pos = pos + count
+        return self._buf[:, pos : pos + count]
 
     def normal(self, *shape):
         """(N, *shape) normal draws, standard times the vehicle's scale (zeros when off)."""
-        if not self.enabled:
-            return np.zeros((self.n,) + shape)
-        if self.n == 1:
-            d = self.rngs[0].standard_normal((1,) + shape)
-        else:
-            d = np.stack([g.standard_normal(shape) for g in self.rngs])
-        if self._scaled:
-            d *= self.scale.reshape((self.n,) + (1,) * len(shape))
-        return d
+        return self.take(math.prod(shape)).reshape((self.n,) + shape).copy()
 
 
 class GaussMarkov:
@@ -307,12 +332,13 @@ class GaussMarkov:
         self.noise, self.tau = noise, float(tau)
         self.sigma = np.broadcast_to(np.asarray(sigma, dtype=float), (k,)).copy()
         self.e = self.sigma * noise.normal(k)
+        self._dt = None  # the last step's dt, and its phi and sigma sqrt(1 - phi^2)
 
     def step(self, dt):
-        phi = math.exp(-dt / self.tau)
-        self.e = phi * self.e + self.sigma * math.sqrt(1.0 - phi * phi) * self.noise.normal(
-            self.sigma.size
-        )
+        if dt != self._dt:
+            phi = math.exp(-dt / self.tau)
+            self._dt, self._phi, self._drive = dt, phi, self.sigma * math.sqrt(1.0 - phi * phi)
+        self.e = self._phi * self.e + self._drive * self.noise.take(self.sigma.size)
         return self.e
 
 
@@ -406,17 +432,29 @@ class Imu(Sensor):
         self.accel_b0 = float(v["imu.accel_turn_on_bias"])
 
     def _init_noise(self):
+        self._mass = (math.nan, None)
         self.gyro_bias = self.gyro_b0 * self.noise.normal(3)
         self.accel_bias = self.accel_b0 * self.noise.normal(3)
 
+    def _mass_rows(self, mass):
+        """(N,) masses of a scalar or per-row ``mass`` (the last scalar's kept)."""
+        if isinstance(mass, float) and mass == self._mass[0]:
+            return self._mass[1]
+        m = np.asarray(mass, dtype=float).reshape(-1)
+        m = np.full(self.n, m[0]) if m.size == 1 else m
+        if isinstance(mass, float):
+            self._mass = (mass, m)
+        return m
+
     def _measure(self, t, dt, X, out, mass):
-        m = np.asarray(mass, dtype=float).reshape(-1, 1)
-        z = self.noise.normal(4, 3)  # white accel, white gyro, the two bias increments
-        f = out[:, _FORCE] / m + self.accel_bias + self.accel_sigma * z[:, 0]
-        w = X[:, _RATES] + self.gyro_bias + self.gyro_sigma * z[:, 1]
-        if self.noisy:  # bias random walk, K sqrt(dt) per sample
-            self.accel_bias = self.accel_bias + self.accel_rw * math.sqrt(dt) * z[:, 2]
-            self.gyro_bias = self.gyro_bias + self.gyro_rw * math.sqrt(dt) * z[:, 3]
+        m = self._mass_rows(mass)
+        z = self.noise.take(12)  # (4, 3): white accel, white gyro, the two bias increments
+        f, w = np.empty((self.n, 3)), np.empty((self.n, 3))
+        # f = F / m + b_a + sigma_a z0, w = omega + b_g + sigma_g z1; when noisy the bias
+        # random walk, b += K sqrt(dt) z2, z3 (compiled: sensor_kernels.imu)
+        kern.imu(out[:, _FORCE], X[:, _RATES], m, self.accel_sigma, self.gyro_sigma,
+                 self.noisy, self.accel_rw * math.sqrt(dt), self.gyro_rw * math.sqrt(dt), z,
+                 self.accel_bias, self.gyro_bias, f, w)
         return f, w
 
 
@@ -439,34 +477,26 @@ class Range(Sensor):
 
     def _init_noise(self):
         self.bias = self.b0 * self.noise.normal()
+        self._no_draws = np.zeros((self.n, 1))  # (the noiseless kernel call's)
 
     def true_range(self, X, E):
-        """(N,) range the beam sees (no noise, before the beam limits): +inf without a return."""
-        C = quat_to_dcm_batch(X[:, _QUAT])
-        origin = X[:, _POS] + C @ self.mount
+        """(N,) range the beam sees (no noise, before the beam limits): +inf without a return.
+        The beam's incidence on the plane is the angle of body +z to the normal into the deck;
+        the nearest return is at the perpendicular distance h from the mount point when the
+        normal is inside the cone, else along the cone's edge nearest it, h / cos(edge)
+        (compiled: sensor_kernels.true_range)."""
         g = E[:, _GS]
-        n = g[:, _GNORMAL]
-        with np.errstate(invalid="ignore"):
-            h = np.einsum("ij,ij->i", g[:, _GPOINT] - origin, n)  # along the normal
-        cos_inc = np.clip(np.einsum("ij,ij->i", C[:, :, 2], n), -1.0, 1.0)
-        inc = np.arccos(cos_inc)  # the beam axis (body +z) against the normal into the deck
-        edge = np.maximum(inc - 0.5 * self.field_of_view, 0.0)
-        cos_edge = np.cos(edge)
-        r = np.full(len(X), math.inf)
-        ok = np.isfinite(h) & (inc <= self.max_incidence) & (cos_edge > 0.0)
-        r[ok] = h[ok] / cos_edge[ok]
-        r[ok & (h <= 0.0)] = -math.inf  # the mount point at or below the deck
+        r = np.empty(len(X))
+        kern.true_range(X[:, _POS], X[:, _QUAT], g[:, _GPOINT], g[:, _GNORMAL], self.mount,
+                        0.5 * self.field_of_view, self.max_incidence, r)
         return r
 
     def _measure(self, t, dt, X, E):
         r = self.true_range(X, E)
-        if self.noisy:
-            r = r + self.bias + self.sigma * self.noise.normal()
-        if self.resolution > 0.0:
-            with np.errstate(invalid="ignore"):
-                r = np.where(np.isfinite(r), np.round(r / self.resolution) * self.resolution, r)
-        r = np.where(r > self.range_max, math.inf, r)
-        return (np.where(r < self.range_min, -math.inf, r),)
+        z = self.noise.take(1) if self.noisy else self._no_draws
+        kern.range_errors(r, self.noisy, self.bias, self.sigma, z, self.resolution,
+                          self.range_min, self.range_max)
+        return (r,)
 
 
 class Fix(Sensor):
@@ -498,6 +528,7 @@ class Fix(Sensor):
         hw, vw = float(v["fix.horizontal_noise"]), float(v["fix.vertical_noise"])
         self.white_sigma = np.array([hw, hw, vw])
         self.variance = self.gm_sigma**2 + self.white_sigma**2 if self.noisy else np.zeros(3)
+        self._frame = enu_frame(self.origin)
 
     def _init_noise(self):
         self.error = GaussMarkov(self.noise, self.gm_sigma, self.tau, 3)
@@ -506,8 +537,14 @@ class Fix(Sensor):
         enu = X[:, _POS][:, [1, 0, 2]] * np.array([1.0, 1.0, -1.0])  # frames.ned_to_enu
         if self.noisy:
             enu = enu + self.error.step(dt) + self.white_sigma * self.noise.normal(3)
-        lat, lon, alt = enu_to_geodetic(enu, self.origin)
-        return lat, lon, alt, np.broadcast_to(self.variance, (self.n, 3)).copy()
+        lat, lon, alt = enu_to_geodetic(enu, self.origin, self._frame)
+        return lat, lon, alt, np.repeat(self.variance[None], self.n, axis=0)
+
+
+def _rows(a, n, k):
+    """``a`` as (n, k) float rows (one row given: repeated)."""
+    a = np.asarray(a, dtype=float).reshape(-1, k)
+    return a if len(a) == n else np.repeat(a, n, axis=0)
 
 
 class DeckRelative(Sensor):
@@ -530,20 +567,21 @@ class DeckRelative(Sensor):
 
     @staticmethod
     def exact(X, deck_point_ned, deck_quat_ned):
-        """(position (N, 3) deck FRD, quaternion (N, 4) body -> deck) without errors."""
-        qd = np.asarray(deck_quat_ned, dtype=float).reshape(-1, 4)
-        d = X[:, _POS] - np.asarray(deck_point_ned, dtype=float).reshape(-1, 3)
-        pos = np.einsum("nji,nj->ni", quat_to_dcm_batch(qd), d)  # C_deck^T (p - spot)
-        return pos, quat_canonical(quat_mul(quat_conj(qd), X[:, _QUAT]))
+        """(position (N, 3) deck FRD, quaternion (N, 4) body -> deck) without errors:
+        C_deck^T (p - spot) and conj(q_deck) q, canonical (compiled:
+        sensor_kernels.deck_relative, the model.frames forms bit for bit)."""
+        n = len(X)
+        qd, spot = _rows(deck_quat_ned, n, 4), _rows(deck_point_ned, n, 3)
+        pos, q = np.empty((n, 3)), np.empty((n, 4))
+        kern.deck_relative(X[:, _POS], X[:, _QUAT], spot, qd, pos, q)
+        return pos, q
 
     def _measure(self, t, dt, X, deck_point_ned, deck_quat_ned):
-        with np.errstate(invalid="ignore"):
-            pos, q = self.exact(X, deck_point_ned, deck_quat_ned)
-        if self.noisy:
-            pos = pos + self.error.step(dt) + self.position_sigma * self.noise.normal(3)
-            q = quat_canonical(
-                quat_mul(q, quat_from_rotvec(self.attitude_sigma * self.noise.normal(3)))
-            )
+        pos, q = self.exact(X, deck_point_ned, deck_quat_ned)
+        if self.noisy:  # Gauss-Markov + white position error, a white rotation of attitude
+            e = self.error.step(dt)
+            kern.deck_errors(pos, q, e, self.position_sigma, self.attitude_sigma,
+                             self.noise.take(6))
         return pos, q
 
 
@@ -606,7 +644,11 @@ class SensorSuite:
     @property
     def next_time(self):
         """The earliest next sample time of the enabled sensors (inf: none on)."""
-        return min((s.next_time for s in self.active), default=math.inf)
+        t = math.inf
+        for s in self.active:
+            if s._k * s.period < t:  # (Sensor.next_time of an enabled sensor)
+                t = s._k * s.period
+        return t
 
     def reset(self):
         for s in self.sensors.values():
@@ -615,11 +657,16 @@ class SensorSuite:
     def sample(self, t, X, out, E, deck_point_ned, deck_quat_ned):
         """Every due sensor measures: X (N, 13) state, out (N, NOUT) the loads at X, E (N,
         NENV) environment rows, the deck spot (N, 3) NED and its attitude (N, 4) deck -> NED."""
-        s = self.sensors
-        s["imu"].sample(t, X, out, self.mass)
-        s["range"].sample(t, X, E)
-        s["fix"].sample(t, X)
-        s["deck_relative"].sample(t, X, deck_point_ned, deck_quat_ned)
+        inputs = {
+            "imu": (X, out, self.mass),
+            "range": (X, E),
+            "fix": (X,),
+            "deck_relative": (X, deck_point_ned, deck_quat_ned),
+        }
+        late = t + T_EPS
+        for s in self.active:
+            if s._k * s.period <= late:  # (Sensor.sample's test, without the call when not due)
+                s.sample(t, *inputs[s.name])
 
     def pop(self, t):
         return {s.name: s.pop(t) for s in self.active}

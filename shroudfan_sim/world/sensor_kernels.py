@@ -1,0 +1,154 @@
+"""The per-sample arithmetic of the IMU, the laser range and the deck-relative pose
+(world.sensors) as compiled kernels over the N vehicle rows (model.jit: numba, or the same
+scalar Python without it): one call per sample instead of some thirty small numpy
+operations (sim_node samples the IMU twice a publish period).
+
+Each kernel does the arithmetic of the numpy expressions it replaces in the same order, so
+the results are the same bit for bit (test_sensors checks it against the numpy forms): a
+sum of three products as numpy's einsum ``ij,ij->i`` forms it, (a0 b0 + a2 b2) + a1 b1; a
+``nji,nj->ni`` product and a norm as plain sums in index order.  One exception: the range
+mount's lever C m is summed in index order, where numpy's ``C @ m`` calls BLAS (OpenBLAS
+fuses it as fma(C2 m2, fma(C0 m0, C1 m1)) on this machine, another order on another CPU):
+the two differ by at most an ulp of the lever (1e-17 m for the 0.1 m mount), far below the
+range's 1 cm resolution.  The noise comes in as draws (z); the sensors own the streams.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..model.jit import njit
+
+
+@njit
+def imu(force, rates, mass, accel_sigma, gyro_sigma, walk, accel_step, gyro_step, z, ab, gb, f,
+        w):
+    """One IMU sample of N rows: f = force / m + accel bias + sigma_a z0, w = rates + gyro
+    bias + sigma_g z1 (FRD); then, when ``walk`` (the noise on), the bias random walks
+    b += K sqrt(dt) z2, z3 (``accel_step``, ``gyro_step``: K sqrt(dt)).  force, rates (N, 3);
+    mass (N,); z (N, 12) the draws (4, 3) of each row; ab, gb (N, 3) in place."""
+    for i in range(force.shape[0]):
+        for j in range(3):
+            f[i, j] = force[i, j] / mass[i] + ab[i, j] + accel_sigma * z[i, j]
+            w[i, j] = rates[i, j] + gb[i, j] + gyro_sigma * z[i, 3 + j]
+    if walk:
+        for i in range(force.shape[0]):
+            for j in range(3):
+                ab[i, j] = ab[i, j] + accel_step * z[i, 6 + j]
+                gb[i, j] = gb[i, j] + gyro_step * z[i, 9 + j]
+
+
+@njit
+def _dcm_column(q, k):
+    """Column k of the body -> NED matrix of quaternion q (w first; frames.quat_to_dcm)."""
+    w, x, y, z = q[0], q[1], q[2], q[3]
+    if k == 0:
+        return 1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + w * z), 2.0 * (x * z - w * y)
+    if k == 1:
+        return 2.0 * (x * y - w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z + w * x)
+    return 2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y)
+
+
+@njit
+def true_range(pos, quat, point, normal, mount, half_fov, max_incidence, r):
+    """The range (N,) the beam sees from its mount (world.sensors.Range.true_range): the
+    nearest return inside the cone to the plane (point, normal) of each row, +inf without
+    one, -inf with the mount at or below the plane."""
+    m0, m1, m2 = mount[0], mount[1], mount[2]
+    for i in range(pos.shape[0]):
+        q = quat[i]
+        a0, a1, a2 = _dcm_column(q, 0)
+        b0, b1, b2 = _dcm_column(q, 1)
+        c0, c1, c2 = _dcm_column(q, 2)
+        # the mount point: p + C m (the lever summed in index order)
+        o0 = pos[i, 0] + ((a0 * m0 + b0 * m1) + c0 * m2)
+        o1 = pos[i, 1] + ((a1 * m0 + b1 * m1) + c1 * m2)
+        o2 = pos[i, 2] + ((a2 * m0 + b2 * m1) + c2 * m2)
+        n0, n1, n2 = normal[i, 0], normal[i, 1], normal[i, 2]
+        d0, d1, d2 = point[i, 0] - o0, point[i, 1] - o1, point[i, 2] - o2
+        h = (d0 * n0 + d2 * n2) + d1 * n1  # along the normal
+        cos_inc = (c0 * n0 + c2 * n2) + c1 * n1  # the beam axis (body +z) on the normal
+        if cos_inc < -1.0:
+            cos_inc = -1.0
+        elif cos_inc > 1.0:
+            cos_inc = 1.0
+        inc = math.acos(cos_inc)
+        edge = inc - half_fov
+        if edge < 0.0:
+            edge = 0.0
+        cos_edge = math.cos(edge)
+        if math.isfinite(h) and inc <= max_incidence and cos_edge > 0.0:
+            r[i] = h / cos_edge if h > 0.0 else -math.inf
+        else:
+            r[i] = math.inf
+
+
+@njit
+def range_errors(r, noisy, bias, sigma, z, resolution, range_min, range_max):
+    """The range's errors and limits in place (world.sensors.Range): r + bias + sigma z when
+    ``noisy``, rounded (half to even) to ``resolution`` when > 0 and finite, +inf beyond
+    range_max, -inf short of range_min (REP 117)."""
+    for i in range(r.shape[0]):
+        v = r[i]
+        if noisy:
+            v = v + bias[i] + sigma * z[i, 0]
+        if resolution > 0.0 and math.isfinite(v):
+            v = np.rint(v / resolution) * resolution
+        if v > range_max:
+            v = math.inf
+        if v < range_min:
+            v = -math.inf
+        r[i] = v
+
+@njit
+def _canonical(q0, q1, q2, q3, dst):
+    """frames.quat_canonical of one quaternion into dst (4,): unit, w >= 0."""
+    nq = math.sqrt(((q0 * q0 + q1 * q1) + q2 * q2) + q3 * q3)
+    q0, q1, q2, q3 = q0 / nq, q1 / nq, q2 / nq, q3 / nq
+    if q0 < 0.0:
+        q0, q1, q2, q3 = -q0, -q1, -q2, -q3
+    dst[0], dst[1], dst[2], dst[3] = q0, q1, q2, q3
+
+
+@njit
+def _mul(a0, a1, a2, a3, b0, b1, b2, b3):
+    """frames.quat_mul: the Hamilton product a b."""
+    return (
+        a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3,
+        a0 * b1 + a1 * b0 + a2 * b3 - a3 * b2,
+        a0 * b2 - a1 * b3 + a2 * b0 + a3 * b1,
+        a0 * b3 + a1 * b2 - a2 * b1 + a3 * b0,
+    )
+
+
+@njit
+def deck_relative(pos, quat, spot, qd, pos_out, q_out):
+    """The exact pose in the deck frame (world.sensors.DeckRelative.exact): position
+    C_deck^T (p - spot) (N, 3) and the quaternion body -> deck, conj(q_deck) q canonical."""
+    for i in range(pos.shape[0]):
+        q = qd[i]
+        d0, d1, d2 = pos[i, 0] - spot[i, 0], pos[i, 1] - spot[i, 1], pos[i, 2] - spot[i, 2]
+        for k in range(3):
+            c0, c1, c2 = _dcm_column(q, k)
+            pos_out[i, k] = (c0 * d0 + c1 * d1) + c2 * d2
+        b = quat[i]
+        m = _mul(q[0], -q[1], -q[2], -q[3], b[0], b[1], b[2], b[3])
+        _canonical(m[0], m[1], m[2], m[3], q_out[i])
+
+
+@njit
+def deck_errors(pos, q, e, white_sigma, att_sigma, z):
+    """The deck-relative errors in place: pos += e + sigma_p z[0:3] (e the Gauss-Markov
+    error), q <- canonical(q rotvec_quat(sigma_a z[3:6])) (frames.quat_from_rotvec)."""
+    for i in range(pos.shape[0]):
+        for j in range(3):
+            pos[i, j] = pos[i, j] + e[i, j] + white_sigma * z[i, j]
+        v0, v1, v2 = att_sigma * z[i, 3], att_sigma * z[i, 4], att_sigma * z[i, 5]
+        a = math.sqrt((v0 * v0 + v1 * v1) + v2 * v2)
+        s = math.sin(0.5 * a) / a if a > 1e-12 else 0.5
+        c = math.cos(0.5 * a)
+        qi = q[i]
+        m = _mul(qi[0], qi[1], qi[2], qi[3], c, s * v0, s * v1, s * v2)
+        _canonical(m[0], m[1], m[2], m[3], qi)
