@@ -178,6 +178,7 @@ class _Env:
     ship: object
     wind: object
     spot: object  # ship.DeckState over the control times
+    plane: object = None  # its ground_plane() (None: computed from spot)
 
 
 def _regulator(vehicle, cond, cfg, cache):
@@ -241,15 +242,50 @@ def regulator(vehicle, condition, cfg):
     return _regulator(vehicle, condition, cfg, _REGULATORS)
 
 
+SHIP_CACHE = 32  # ships (and their spot motions) kept per process: a cell's seeds, and more
+
+
+def _ship_motion(case: LandingCase, cfg, times):
+    """(ship, its spot's DeckState at ``times``, its deck planes then): built once per process
+    for each sea, ship speed, wave direction, seed and times (the seed k of every cell of a
+    campaign is the same sea: common random numbers), the same arrays each time (a cache of
+    the same computation: the same bits).  The ship's motion at 6,001 control times is
+    3 million sines and cosines (512 wave components)."""
+    t = np.asarray(times, dtype=float)
+    key = (
+        int(case.sea_state),
+        float(cfg["ship.speed"]),
+        float(cfg["ship.wave_from_relative"]),
+        int(case.seed),
+        t.shape,
+        hash(t.tobytes()),
+    )
+    got = _SHIPS.get(key)
+    if got is None:
+        ship = shipmod.Ship(
+            sea_state=case.sea_state,
+            speed=cfg["ship.speed"],
+            heading=0.0,
+            wave_from_relative=math.radians(cfg["ship.wave_from_relative"]),
+            seed=case.seed,
+        )
+        spot = ship.spot(t)
+        got = (ship, spot, spot.ground_plane())
+        for a in (*vars(spot).values(), got[2]):
+            if isinstance(a, np.ndarray):
+                a.flags.writeable = False  # shared by the landings of the process
+        if len(_SHIPS) >= SHIP_CACHE:
+            _SHIPS.pop(next(iter(_SHIPS)))  # the oldest
+        _SHIPS[key] = got
+    return got
+
+
+_SHIPS: dict = {}  # per process: _ship_motion's ships, in the order they were built
+
+
 def environment(case: LandingCase, cfg, times):
     """The case's ship, wind and spot motion at ``times`` (control times of the landing)."""
-    ship = shipmod.Ship(
-        sea_state=case.sea_state,
-        speed=cfg["ship.speed"],
-        heading=0.0,
-        wave_from_relative=math.radians(cfg["ship.wave_from_relative"]),
-        seed=case.seed,
-    )
+    ship, spot, plane = _ship_motion(case, cfg, times)
     gusts = ()
     if case.gust != 0.0:
         # across the deck from starboard (ship heading 0: from the east), in the low hover
@@ -267,7 +303,7 @@ def environment(case: LandingCase, cfg, times):
         seed=case.seed,
         gusts=gusts,
     )
-    return _Env(ship, wind, ship.spot(times))
+    return _Env(ship, wind, spot, plane)
 
 
 def _gust_start(cfg):
@@ -308,7 +344,13 @@ def spots_of(envs) -> _Spots:
         C=C,
         tilt=tilt_from_dcm(C),
         yaw=np.stack([ev.spot.euler[:, 2] for ev in envs], axis=1),
-        plane=np.stack([ev.spot.ground_plane() for ev in envs], axis=1),
+        plane=np.stack(
+            [
+                ev.spot.ground_plane() if getattr(ev, "plane", None) is None else ev.plane
+                for ev in envs
+            ],
+            axis=1,
+        ),
     )
 
 

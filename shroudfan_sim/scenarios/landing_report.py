@@ -33,6 +33,7 @@ spread the load over four legs."""
 from __future__ import annotations
 
 import math
+from enum import IntEnum
 
 import numpy as np
 
@@ -40,6 +41,7 @@ from ..control.deck_autopilot import Phase
 from ..model.atmosphere import G0
 from ..model.contact import contact_points, gear_law, normal_law
 from ..model.frames import euler_from_dcm_batch, quat_to_dcm_batch, tilt_from_dcm
+from ..model.jit import njit
 from ..model.slots import STATE
 
 
@@ -103,6 +105,44 @@ def rollover_angle(values):
     return math.atan2(dist, height)
 
 
+class MonFig(IntEnum):
+    """The rows of TouchdownMonitor.figures (each also an attribute of that name)."""
+
+    t_td = 0  # touchdown time
+    sink = 1
+    lateral = 2
+    pos_err = 3
+    tilt = 4  # relative to the deck at touchdown
+    yaw_err = 5
+    peak = 6  # peak gear load
+    bounce = 7
+    slide = 8
+    max_tilt = 9  # on the deck
+    max_tilt_contact = 10  # largest tilt with a contact point on the deck
+    max_tilt_all = 11  # largest tilt from the deck normal, flying or not
+    t_inverted = 12  # when it first turned over (tilt beyond 90 deg)
+
+
+NAN_FIGURES = (
+    MonFig.t_td, MonFig.sink, MonFig.lateral, MonFig.pos_err, MonFig.tilt, MonFig.yaw_err,
+    MonFig.t_inverted,
+)
+
+
+class MonFlag(IntEnum):
+    """The rows of TouchdownMonitor.flags (each also an attribute of that name)."""
+
+    touch = 0
+    airborne = 1
+    rim_strike = 2
+    diverged = 3
+    done = 4
+    early = 5  # first contact before the final descent
+    ditched = 6  # down in the sea beyond the deck's edges
+    contact = 7  # any contact point (feet or rim) on the deck
+    capsized = 8  # on the deck beyond the rollover angle
+
+
 class TouchdownMonitor:
     """The landing figures of N vehicles, accumulated step by step from the true motion."""
 
@@ -143,31 +183,19 @@ class TouchdownMonitor:
         # farthest contact point from the c.g. (m)
         self.reach = float(np.max(np.linalg.norm(np.vstack([self.gear, self.rim]), axis=1)))
         self.n = n
-        self.touch = np.zeros(n, dtype=bool)
-        self.t_td = np.full(n, np.nan)
-        self.sink = np.full(n, np.nan)
-        self.lateral = np.full(n, np.nan)
-        self.pos_err = np.full(n, np.nan)
-        self.tilt = np.full(n, np.nan)
-        self.yaw_err = np.full(n, np.nan)
-        self.peak = np.zeros(n)
-        self.bounce = np.zeros(n)
-        self.bounces = np.zeros(n, dtype=int)
-        self.airborne = np.zeros(n, dtype=bool)
-        self.rim_strike = np.zeros(n, dtype=bool)
+        # the figures and flags as rows of two tables (the compiled monitor_rows takes them);
+        # each attribute below is a view of its row
+        self.figures = np.zeros((len(MonFig), n))
+        self.flags = np.zeros((len(MonFlag), n), dtype=bool)
+        for f in MonFig:
+            setattr(self, f.name, self.figures[f])
+        for f in MonFlag:
+            setattr(self, f.name, self.flags[f])
+        for f in NAN_FIGURES:
+            self.figures[f] = np.nan
+        self.bounces = np.zeros(n, dtype=np.int64)
         self.settle_pos = np.full((n, 3), np.nan)
-        self.slide = np.zeros(n)
-        self.max_tilt = np.zeros(n)
-        self.diverged = np.zeros(n, dtype=bool)
-        self.done = np.zeros(n, dtype=bool)
-        self.early = np.zeros(n, dtype=bool)  # first contact before the final descent
-        self.ditched = np.zeros(n, dtype=bool)  # down in the sea beyond the deck's edges
-        self.contact = np.zeros(n, dtype=bool)  # any contact point (feet or rim) on the deck
-        self.capsized = np.zeros(n, dtype=bool)  # on the deck beyond the rollover angle
         self.rollover = rollover_angle(vehicle.params.values)  # rad
-        self.max_tilt_contact = np.zeros(n)  # largest tilt with a contact point on the deck
-        self.max_tilt_all = np.zeros(n)  # largest tilt from the deck normal, flying or not
-        self.t_inverted = np.full(n, np.nan)  # when it first turned over (tilt beyond 90 deg)
 
     def reset_rows(self, rows):
         """Vehicles ``rows`` (indices) back to their state before the first step (a new
@@ -175,6 +203,8 @@ class TouchdownMonitor:
         fresh = TouchdownMonitor(self.vehicle, len(rows), self.cfg)
         for name, value in vars(fresh).items():
             mine = getattr(self, name)
+            if name in ("figures", "flags"):
+                continue  # their rows are the attributes reset here
             if isinstance(value, np.ndarray) and value.shape[:1] == (len(rows),):
                 mine[rows] = value
 
@@ -206,66 +236,22 @@ class TouchdownMonitor:
     ):
         """update() of the vehicles ``rows`` (indices) alone, the arguments being theirs (t:
         one time, or one per row: rl/'s sub-environments each keep their own clock);
-        (r_d, v_d, Crel, gear_h, rim_h) of those rows."""
-        t = np.broadcast_to(np.asarray(t, dtype=float), np.shape(rows))
-        r_d, v_d, Crel, gear_h, rim_h = self.relative(X, spot_pos, spot_vel, omega, deck_C)
-        live = active & ~self.done[rows]
-        tilt = tilt_from_dcm(Crel)
-        if np.any(live):
-            i = rows[live]
-            self.max_tilt_all[i] = np.maximum(self.max_tilt_all[i], tilt[live])
-            turned = live & (tilt > 0.5 * math.pi) & ~np.isfinite(self.t_inverted[rows])
-            self.t_inverted[rows[turned]] = t[turned]
-        sea = live & ~over & (-X[:, STATE.I.position_d] < 0.5)
-        if np.any(sea):
-            self.ditched[rows[sea]] = True
-            self.done[rows[sea]] = True
-            live &= ~sea
-        live &= over
-        if not np.any(live):
-            return r_d, v_d, Crel, gear_h, rim_h
-        self.rim_strike[rows[live & (rim_h <= 0.0)]] = True
-        # the first contact of any point (feet or rim) before the final descent is early
-        touching = live & ((gear_h <= 0.0) | (rim_h <= 0.0))
-        first = touching & ~self.contact[rows]
-        self.early[rows[first & (phase < Phase.touchdown)]] = True
-        self.contact[rows[touching]] = True
-        if np.any(touching):
-            i = rows[touching]
-            self.max_tilt_contact[i] = np.maximum(self.max_tilt_contact[i], tilt[touching])
-            over_ = touching & (tilt > self.rollover)
-            self.capsized[rows[over_]] = True
-            self.done[rows[over_]] = True  # judged: nothing after a capsize rights it
-        new = live & ~self.touch[rows] & (gear_h <= 0.0)
-        if np.any(new):
-            i = rows[new]
-            self.touch[i] = True
-            self.t_td[i] = t[new]
-            self.sink[i] = v_d[new, 2]
-            self.lateral[i] = np.hypot(v_d[new, 0], v_d[new, 1])
-            self.pos_err[i] = np.hypot(r_d[new, 0], r_d[new, 1])
-            self.tilt[i] = tilt[new]
-            self.yaw_err[i] = np.arctan2(Crel[new, 1, 0], Crel[new, 0, 0])
-        on = live & self.touch[rows]
-        if np.any(on):
-            i = rows[on]
-            g = gear_h[on]
-            self.peak[i] = np.maximum(self.peak[i], contact_force[on])
-            up = g > 0.005
-            self.bounces[i] += (up & ~self.airborne[i]).astype(int)
-            self.airborne[i] = up
-            self.bounce[i] = np.maximum(self.bounce[i], g)
-            age = t[on] - self.t_td[i]
-            sp = self.settle_pos[i]
-            rd = r_d[on]
-            start = (age >= 0.5) & ~np.isfinite(sp[:, 0])
-            sp[start] = rd[start]
-            self.settle_pos[i] = sp
-            s = np.isfinite(sp[:, 0])
-            d = np.hypot(rd[:, 0] - sp[:, 0], rd[:, 1] - sp[:, 1])
-            self.slide[i] = np.where(s, np.maximum(self.slide[i], d), self.slide[i])
-            self.max_tilt[i] = np.maximum(self.max_tilt[i], tilt[on])
-            self.done[i] |= age >= self.cfg["touchdown.settle_time"]
+        (r_d, v_d, Crel, gear_h, rim_h) of those rows.  One compiled call (monitor_rows)."""
+        rows = np.ascontiguousarray(rows, dtype=np.int64)
+        m = rows.size
+        t = np.ascontiguousarray(np.broadcast_to(np.asarray(t, dtype=float), (m,)))
+        r_d, v_d, Crel = np.empty((m, 3)), np.empty((m, 3)), np.empty((m, 3, 3))
+        gear_h, rim_h = np.empty(m), np.empty(m)
+
+        def c(a, dtype=float):
+            return np.ascontiguousarray(a, dtype=dtype)
+
+        monitor_rows(
+            rows, t, c(X), c(spot_pos), c(spot_vel), c(omega), c(deck_C), c(contact_force),
+            c(active, bool), c(phase, np.int64), c(over, bool), self.gear, self.rim,
+            self.rollover, float(self.cfg["touchdown.settle_time"]), self.flags, self.figures,
+            self.bounces, self.settle_pos, r_d, v_d, Crel, gear_h, rim_h,
+        )
         return r_d, v_d, Crel, gear_h, rim_h
 
     def near(self, X, r_d, v_d, Crel, gear_h, rim_h, ahead):
@@ -460,3 +446,140 @@ def write_history_csv(path, hist):
         w.writerow(keys)
         for row in zip(*cols):
             w.writerow([f"{v:.6g}" for v in row])
+
+
+_QW = STATE.slice("quat").start
+_VX = STATE.slice("velocity").start
+_PX = STATE.slice("position").start
+_PD = int(STATE.I.position_d)
+_TD = int(Phase.touchdown)
+_HALF_PI = 0.5 * math.pi
+
+
+@njit
+def _npmax(a, b):
+    """np.maximum(a, b) (NaN wins)."""
+    if a != a:
+        return a
+    if b != b:
+        return b
+    return a if a >= b else b
+
+
+@njit
+def _dot021(a0, a1, a2, x0, x1, x2):
+    """A 3-term sum of products as numpy's einsum sums a contiguous axis: (0 + 2) + 1."""
+    return (a0 * x0 + a2 * x2) + a1 * x1
+
+
+@njit
+def _lowest(Crel, r_d2, pts):
+    """min over the points of -(r_d z + (Crel @ point) z) (relative()'s heights; NaN wins)."""
+    low = np.inf
+    for k in range(pts.shape[0]):
+        z = _dot021(Crel[2, 0], Crel[2, 1], Crel[2, 2], pts[k, 0], pts[k, 1], pts[k, 2])
+        h = -(r_d2 + z)
+        if h != h or h < low:
+            low = h
+            if h != h:
+                return h
+    return low
+
+
+@njit
+def _relative_row(x, sp, sv, om, dC, gear, rim, r_d, v_d, Crel):
+    """TouchdownMonitor.relative of one vehicle (the same operations in numpy's order);
+    (gear_h, rim_h)."""
+    w, qx, qy, qz = x[_QW], x[_QW + 1], x[_QW + 2], x[_QW + 3]
+    C = np.empty((3, 3))  # frames.quat_to_dcm_batch
+    C[0, 0] = 1.0 - 2.0 * (qy * qy + qz * qz)
+    C[0, 1] = 2.0 * (qx * qy - w * qz)
+    C[0, 2] = 2.0 * (qx * qz + w * qy)
+    C[1, 0] = 2.0 * (qx * qy + w * qz)
+    C[1, 1] = 1.0 - 2.0 * (qx * qx + qz * qz)
+    C[1, 2] = 2.0 * (qy * qz - w * qx)
+    C[2, 0] = 2.0 * (qx * qz - w * qy)
+    C[2, 1] = 2.0 * (qy * qz + w * qx)
+    C[2, 2] = 1.0 - 2.0 * (qx * qx + qy * qy)
+    v = np.empty(3)
+    r = np.empty(3)
+    for i in range(3):
+        v[i] = _dot021(C[i, 0], C[i, 1], C[i, 2], x[_VX], x[_VX + 1], x[_VX + 2])
+        r[i] = x[_PX + i] - sp[i]
+    vd0 = sv[0] + (om[1] * r[2] - om[2] * r[1])  # np.cross
+    vd1 = sv[1] + (om[2] * r[0] - om[0] * r[2])
+    vd2 = sv[2] + (om[0] * r[1] - om[1] * r[0])
+    e0, e1, e2 = v[0] - vd0, v[1] - vd1, v[2] - vd2
+    for i in range(3):
+        r_d[i] = (dC[0, i] * r[0] + dC[1, i] * r[1]) + dC[2, i] * r[2]
+        v_d[i] = (dC[0, i] * e0 + dC[1, i] * e1) + dC[2, i] * e2
+        for k in range(3):
+            Crel[i, k] = (dC[0, i] * C[0, k] + dC[1, i] * C[1, k]) + dC[2, i] * C[2, k]
+    return _lowest(Crel, r_d[2], gear), _lowest(Crel, r_d[2], rim)
+
+
+@njit
+def monitor_rows(
+    rows, t, X, spot_pos, spot_vel, omega, deck_C, cf, active, phase, over, gear, rim,
+    rollover, settle, flags, fig, bounces, settle_pos, r_d, v_d, Crel, gear_h, rim_h,
+):
+    """TouchdownMonitor.update_rows, compiled: the same per-vehicle logic and arithmetic
+    (relative(), np.arccos of the clipped Crel[2, 2], np.hypot, np.arctan2 are libm's, as
+    here); flags and fig the monitor's tables (MonFlag, MonFig rows)."""
+    for j in range(rows.size):
+        i = rows[j]
+        gh, rh = _relative_row(
+            X[j], spot_pos[j], spot_vel[j], omega[j], deck_C[j], gear, rim, r_d[j], v_d[j],
+            Crel[j],
+        )
+        gear_h[j], rim_h[j] = gh, rh
+        c22 = Crel[j, 2, 2]
+        tilt = math.acos(-1.0 if c22 < -1.0 else (1.0 if c22 > 1.0 else c22))
+        live = active[j] and not flags[MonFlag.done, i]
+        if live:
+            fig[MonFig.max_tilt_all, i] = _npmax(fig[MonFig.max_tilt_all, i], tilt)
+            if tilt > _HALF_PI and not np.isfinite(fig[MonFig.t_inverted, i]):
+                fig[MonFig.t_inverted, i] = t[j]
+        if live and not over[j] and -X[j, _PD] < 0.5:
+            flags[MonFlag.ditched, i] = True
+            flags[MonFlag.done, i] = True
+            live = False
+        if not (live and over[j]):
+            continue
+        if rh <= 0.0:
+            flags[MonFlag.rim_strike, i] = True
+        touching = gh <= 0.0 or rh <= 0.0
+        if touching:
+            if not flags[MonFlag.contact, i] and phase[j] < _TD:
+                flags[MonFlag.early, i] = True
+            flags[MonFlag.contact, i] = True
+            fig[MonFig.max_tilt_contact, i] = _npmax(fig[MonFig.max_tilt_contact, i], tilt)
+            if tilt > rollover:
+                flags[MonFlag.capsized, i] = True
+                flags[MonFlag.done, i] = True
+        if not flags[MonFlag.touch, i] and gh <= 0.0:
+            flags[MonFlag.touch, i] = True
+            fig[MonFig.t_td, i] = t[j]
+            fig[MonFig.sink, i] = v_d[j, 2]
+            fig[MonFig.lateral, i] = math.hypot(v_d[j, 0], v_d[j, 1])
+            fig[MonFig.pos_err, i] = math.hypot(r_d[j, 0], r_d[j, 1])
+            fig[MonFig.tilt, i] = tilt
+            fig[MonFig.yaw_err, i] = math.atan2(Crel[j, 1, 0], Crel[j, 0, 0])
+        if not flags[MonFlag.touch, i]:
+            continue
+        fig[MonFig.peak, i] = _npmax(fig[MonFig.peak, i], cf[j])
+        up = gh > 0.005
+        if up and not flags[MonFlag.airborne, i]:
+            bounces[i] += 1
+        flags[MonFlag.airborne, i] = up
+        fig[MonFig.bounce, i] = _npmax(fig[MonFig.bounce, i], gh)
+        age = t[j] - fig[MonFig.t_td, i]
+        sp = settle_pos[i]
+        if age >= 0.5 and not np.isfinite(sp[0]):
+            sp[0], sp[1], sp[2] = r_d[j, 0], r_d[j, 1], r_d[j, 2]
+        if np.isfinite(sp[0]):
+            d = math.hypot(r_d[j, 0] - sp[0], r_d[j, 1] - sp[1])
+            fig[MonFig.slide, i] = _npmax(fig[MonFig.slide, i], d)
+        fig[MonFig.max_tilt, i] = _npmax(fig[MonFig.max_tilt, i], tilt)
+        if age >= settle:
+            flags[MonFlag.done, i] = True
