@@ -132,7 +132,9 @@ UPTO = 8.0  # s of sim time flown on both paths: the approach, and FLIP's slam o
 
 
 @pytest.mark.ros
-@pytest.mark.parametrize("case", [FLIP, ISSUE], ids=["30 m/s flip", "25 m/s issue 22"])
+# (ISSUE, where neither path turns over, is flown by bench/bench_landing_paths.py's default
+# cases, 5:25:0 among them: a second ROS landing here took 27 s of the suite's time)
+@pytest.mark.parametrize("case", [FLIP], ids=["30 m/s flip"])
 def test_the_ros_and_model_only_landings_agree(case, tmp_path):
     """`shroudfan-sim ros --scenario deck-landing` against landing.fly, both for UPTO s: the
     launcher exits 1 (FLIP fails, ISSUE has no touchdown yet) and the referee names the same
