@@ -446,16 +446,17 @@ def test_compiled_sensor_arithmetic_is_the_numpy_forms():
     n = 400
     X = _random_rows(rng, n)
     # IMU: f = F / m + b_a + sigma_a z0, w = omega + b_g + sigma_g z1, b += K sqrt(dt) z2, z3
-    F, m, z = rng.normal(0, 30, (n, 3)), rng.uniform(5, 10, n), rng.normal(size=(n, 4, 3))
-    ab, gb = rng.normal(0, 0.02, (n, 3)), rng.normal(0, 1e-3, (n, 3))
+    loads = rng.normal(0, 30, (n, OUT.N))
+    F, m, z = loads[:, OUT.slice("total_force")], rng.uniform(5, 10, n), rng.normal(size=(n, 4, 3))
+    bias = rng.normal(0, 0.02, (n, 6))
     f, w = np.empty((n, 3)), np.empty((n, 3))
-    ab2, gb2 = ab.copy(), gb.copy()
-    kern.imu(F, X[:, STATE.slice("rates")], m, 0.03, 0.002, True, 1e-3 * 0.05, 2e-6 * 0.05,
-             z.reshape(n, 12), ab2, gb2, f, w)
-    assert f.tobytes() == (F / m[:, None] + ab + 0.03 * z[:, 0]).tobytes()
-    assert w.tobytes() == (X[:, STATE.slice("rates")] + gb + 0.002 * z[:, 1]).tobytes()
-    assert ab2.tobytes() == (ab + 1e-3 * 0.05 * z[:, 2]).tobytes()
-    assert gb2.tobytes() == (gb + 2e-6 * 0.05 * z[:, 3]).tobytes()
+    b2 = bias.copy()
+    par = np.array([0.03, 0.002, 1.0, 1e-3 * 0.05, 2e-6 * 0.05])
+    kern.imu(X, loads, m, par, z.reshape(n, 12), b2, f, w)
+    assert f.tobytes() == (F / m[:, None] + bias[:, :3] + 0.03 * z[:, 0]).tobytes()
+    assert w.tobytes() == (X[:, STATE.slice("rates")] + bias[:, 3:] + 0.002 * z[:, 1]).tobytes()
+    assert b2[:, :3].tobytes() == (bias[:, :3] + 1e-3 * 0.05 * z[:, 2]).tobytes()
+    assert b2[:, 3:].tobytes() == (bias[:, 3:] + 2e-6 * 0.05 * z[:, 3]).tobytes()
     # deck-relative: C_deck^T (p - spot), canonical(conj(q_deck) q), then the white rotation
     spot, qd = rng.normal(0, 4, (n, 3)), rng.normal(size=(n, 4))
     pos, q = sen.DeckRelative.exact(X, spot, qd)

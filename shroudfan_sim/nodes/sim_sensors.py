@@ -1,16 +1,26 @@
 """sim_node's sensor topics: the sensor suite of the sensors.* parameters (world.sensors),
-one publisher and one reused message per enabled sensor, and the measurements SimCore
-delivers converted to REP 103 (through model.frames) and published, each with its own
+one publisher and one prebuilt serialised message per enabled sensor (wire.py's CDR
+templates: the constants -- frame, covariances, limits -- written once, the stamp and the
+measured values packed in place per sample, several times cheaper than filling a message
+object for rclpy to convert and serialise; the bag gets the same bytes), and the
+measurements SimCore delivers converted to REP 103 (model axes FRD/NED to FLU: y and z
+negated, as model.frames.frd_to_flu and quat_frd_to_flu) and published, each with its own
 sample-time stamp."""
 
 from __future__ import annotations
 
-import numpy as np
+import math
 
-from ..model import frames
 from .common import seconds_to_stamp
 from .sim_parameters import SENSOR_TOPICS
-from .wire import record_message
+from .wire import imu_message, nav_sat_fix, pose_stamped, range_message
+
+TYPES = {
+    "imu": "sensor_msgs/msg/Imu",
+    "range": "sensor_msgs/msg/Range",
+    "fix": "sensor_msgs/msg/NavSatFix",
+    "deck_relative": "geometry_msgs/msg/PoseStamped",
+}
 
 
 def range_variance(r):
@@ -22,81 +32,63 @@ def range_variance(r):
 
 
 class SensorTopics:
-    """The publishers of a suite's enabled sensors ({} for None), their messages filled once
-    (covariances, frames, limits); ``publish`` sets each measurement's stamp and values.
-    ``frame_ids``: {sensor: its header.frame_id} (tf_frames.sensor_frame_ids: imu_link,
-    range_link, gps_link, deck)."""
+    """The publishers of a suite's enabled sensors ({} for None), their serialised messages
+    built once (covariances, frames, limits); ``publish`` packs each measurement's stamp and
+    values.  ``frame_ids``: {sensor: its header.frame_id} (tf_frames.sensor_frame_ids:
+    imu_link, range_link, gps_link, deck)."""
 
     def __init__(self, node, suite, frame_ids, qos):
         from geometry_msgs.msg import PoseStamped
         from sensor_msgs.msg import Imu, NavSatFix, Range
 
-        self.pub, self.msg, self.latency = {}, {}, {}
+        self.pub, self.wire, self.latency = {}, {}, {}
         if suite is None:
             return
         kinds = {"imu": Imu, "range": Range, "fix": NavSatFix, "deck_relative": PoseStamped}
         for name in SENSOR_TOPICS:
             if suite[name].enabled:
                 self.pub[name] = node.create_publisher(kinds[name], name, qos)
-                m = kinds[name]()
-                m.header.frame_id = frame_ids[name]
-                self.msg[name] = m
+                self.wire[name] = self._template(name, suite[name], frame_ids[name])
         self.latency = {name: float(suite[name].latency) for name in self.pub}
-        self._fill_constants(suite)
 
-    def _fill_constants(self, suite):
+    @staticmethod
+    def _template(name, sensor, frame_id):
         from sensor_msgs.msg import NavSatFix, NavSatStatus, Range
 
-        m = self.msg.get("imu")
-        if m is not None:
-            imu = suite["imu"]
-            m.orientation.w = 1.0
-            m.orientation_covariance[0] = -1.0  # no orientation (sensor_msgs/Imu)
-            for cov, sd in (
-                (m.angular_velocity_covariance, imu.gyro_sigma if imu.noisy else 0.0),
-                (m.linear_acceleration_covariance, imu.accel_sigma if imu.noisy else 0.0),
-            ):
-                cov[0] = cov[4] = cov[8] = sd * sd
-        m = self.msg.get("range")
-        if m is not None:
-            r = suite["range"]
-            m.radiation_type = Range.INFRARED
-            m.field_of_view = r.field_of_view
-            m.min_range, m.max_range = r.range_min, r.range_max
-            m.variance = range_variance(r)
-        m = self.msg.get("fix")
-        if m is not None:
-            m.status.status = NavSatStatus.STATUS_FIX
-            m.status.service = NavSatStatus.SERVICE_GPS | NavSatStatus.SERVICE_GLONASS
-            m.position_covariance_type = NavSatFix.COVARIANCE_TYPE_DIAGONAL_KNOWN
+        if name == "imu":
+            g, a = (sd * sd if sensor.noisy else 0.0 for sd in (sensor.gyro_sigma,
+                                                                 sensor.accel_sigma))
+            return imu_message(frame_id, g, a)
+        if name == "range":
+            return range_message(frame_id, Range.INFRARED, sensor.field_of_view,
+                                  sensor.range_min, sensor.range_max, range_variance(sensor))
+        if name == "fix":
+            return nav_sat_fix(
+                frame_id, NavSatStatus.STATUS_FIX,
+                NavSatStatus.SERVICE_GPS | NavSatStatus.SERVICE_GLONASS,
+                NavSatFix.COVARIANCE_TYPE_DIAGONAL_KNOWN,
+            )
+        return pose_stamped(frame_id)
 
     def fill(self, name, meas):
-        """The reused message of a sensor with this measurement (model axes -> REP 103), or
-        None when it is not finite (deck_relative without a deck)."""
-        m = self.msg[name]
-        m.header.stamp.sec, m.header.stamp.nanosec = seconds_to_stamp(meas[0])
+        """The serialised message of a sensor with this measurement (model axes -> REP 103),
+        or None when it is not finite (deck_relative without a deck)."""
+        sec, nsec = seconds_to_stamp(meas[0])
+        t = self.wire[name]
         if name == "imu":
-            f, w = frames.frd_to_flu(meas[1][0]), frames.frd_to_flu(meas[2][0])
-            a = m.linear_acceleration
-            a.x, a.y, a.z = float(f[0]), float(f[1]), float(f[2])
-            a = m.angular_velocity
-            a.x, a.y, a.z = float(w[0]), float(w[1]), float(w[2])
-        elif name == "range":
-            m.range = float(meas[1][0])
-        elif name == "fix":
-            m.latitude, m.longitude, m.altitude = (float(v[0]) for v in meas[1:4])
-            var = meas[4][0]
-            cov = m.position_covariance
-            cov[0], cov[4], cov[8] = float(var[0]), float(var[1]), float(var[2])
-        else:  # the pose relative to the deck, both frames FRD -> FLU (REP 103)
-            p, qd = meas[1][0], meas[2][0]
-            if not (np.all(np.isfinite(p)) and np.all(np.isfinite(qd))):
-                return None
-            p, qd = frames.frd_to_flu(p), frames.quat_frd_to_flu(qd)
-            pos, o = m.pose.position, m.pose.orientation
-            pos.x, pos.y, pos.z = float(p[0]), float(p[1]), float(p[2])
-            o.w, o.x, o.y, o.z = float(qd[0]), float(qd[1]), float(qd[2]), float(qd[3])
-        return m
+            f, w = meas[1][0].tolist(), meas[2][0].tolist()
+            return t.pack(sec, nsec, (w[0], -w[1], -w[2]), (f[0], -f[1], -f[2]))
+        if name == "range":
+            return t.pack(sec, nsec, (float(meas[1][0]),))
+        if name == "fix":
+            e, n, u = meas[4][0].tolist()
+            llh = (float(meas[1][0]), float(meas[2][0]), float(meas[3][0]))
+            return t.pack(sec, nsec, llh, (e, 0.0, 0.0, 0.0, n, 0.0, 0.0, 0.0, u))
+        # the pose relative to the deck, both frames FRD -> FLU (REP 103)
+        p, q = meas[1][0].tolist(), meas[2][0].tolist()
+        if not all(math.isfinite(v) for v in p + q):
+            return None
+        return t.pack(sec, nsec, (p[0], -p[1], -p[2], q[1], -q[2], -q[3], q[0]))
 
     def publish(self, measurements, matched, recorder, topics, t_ns, at=None):
         """The measurements ({sensor: [measurement]}) to the subscribed topics (``matched``:
@@ -117,4 +109,4 @@ class SensorTopics:
                         at(float(meas[0]) + self.latency[name])
                     pub.publish(m)
                 if recorder is not None:
-                    record_message(recorder, topics[name], m, t_ns)
+                    recorder.write_raw(topics[name], TYPES[name], m, t_ns)

@@ -1,6 +1,7 @@
 """sim_node's periodic messages as prebuilt CDR byte strings.
 
-Odometry, WrenchStamped, JointState (rotor_inflow) and Clock have a layout fixed at start
+Odometry, WrenchStamped, JointState (rotor_inflow), Clock and the sensor messages (Imu,
+Range, NavSatFix, PoseStamped) have a layout fixed at start
 (frame ids and field names do not change), so each one is serialised once into a template
 and only its stamp and its float64 fields are packed in place for each publication
 (``struct.pack_into``); the bytes go to ``Publisher.publish`` (rclpy publishes bytes as a
@@ -143,3 +144,72 @@ def clock():
     c.i32(0)
     c.u32(0)
     return _Packed(c, [])
+
+
+# --- the sensor topics (nodes.sim_sensors) ------------------------------------------------
+def _field(c, fmt, value=0):
+    """A scalar field of ``fmt`` (struct code) at its alignment; returns its offset."""
+    st = struct.Struct("<" + fmt)
+    c.align(st.size)
+    off = c.offset
+    c.b += st.pack(value)
+    return off
+
+
+def _template(c, blocks):
+    """The serialised message of ``c`` with its per-sample ``blocks`` [(offset, fmt)]."""
+    t = _Packed(c, [])
+    t.blocks = [(off, struct.Struct("<" + fmt)) for off, fmt in blocks]
+    return t
+
+
+def _put(t, off, fmt, *values):
+    struct.pack_into("<" + fmt, t.buf, off, *values)
+
+
+def imu_message(frame_id, gyro_variance, accel_variance):
+    """sensor_msgs/Imu: no orientation (orientation w = 1, orientation_covariance[0] = -1),
+    diagonal rate and acceleration covariances; pack(sec, nsec, rates (3), accel (3)) FLU."""
+    c = _Cdr()
+    c.header(frame_id)
+    orientation, orientation_cov = c.doubles(4), c.doubles(9)
+    rates, rates_cov = c.doubles(3), c.doubles(9)
+    accel, accel_cov = c.doubles(3), c.doubles(9)
+    t = _template(c, [(rates, "3d"), (accel, "3d")])
+    _put(t, orientation + 24, "d", 1.0)  # (x, y, z, w)
+    _put(t, orientation_cov, "d", -1.0)
+    for off, var in ((rates_cov, gyro_variance), (accel_cov, accel_variance)):
+        for i in (0, 4, 8):
+            _put(t, off + 8 * i, "d", var)
+    return t
+
+
+def range_message(frame_id, radiation_type, field_of_view, range_min, range_max, variance):
+    """sensor_msgs/Range (float32 fields): pack(sec, nsec, (range,))."""
+    c = _Cdr()
+    c.header(frame_id)
+    _field(c, "B", radiation_type)
+    for v in (field_of_view, range_min, range_max):
+        _field(c, "f", v)
+    r = _field(c, "f")
+    _field(c, "f", variance)
+    return _template(c, [(r, "f")])
+
+
+def nav_sat_fix(frame_id, status, service, covariance_type):
+    """sensor_msgs/NavSatFix: pack(sec, nsec, (lat, lon, alt), (var_e, 0, 0, 0, var_n, 0, 0,
+    0, var_u)) with the status and covariance type given."""
+    c = _Cdr()
+    c.header(frame_id)
+    _field(c, "b", status)
+    _field(c, "H", service)
+    position, cov = c.doubles(3), c.doubles(9)
+    _field(c, "B", covariance_type)
+    return _template(c, [(position, "3d"), (cov, "9d")])
+
+
+def pose_stamped(frame_id):
+    """geometry_msgs/PoseStamped: pack(sec, nsec, (x, y, z, qx, qy, qz, qw))."""
+    c = _Cdr()
+    c.header(frame_id)
+    return _template(c, [(c.doubles(7), "7d")])

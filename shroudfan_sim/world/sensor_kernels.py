@@ -20,24 +20,30 @@ import math
 import numpy as np
 
 from ..model.jit import njit
+from ..model.slots import OUT, STATE
+
+_FORCE = OUT.spans["total_force"][0]  # the first of the output row's total force (X, Y, Z)
+_RATES = STATE.spans["rates"][0]  # the first of the state's body rates (p, q, r)
 
 
 @njit
-def imu(force, rates, mass, accel_sigma, gyro_sigma, walk, accel_step, gyro_step, z, ab, gb, f,
-        w):
-    """One IMU sample of N rows: f = force / m + accel bias + sigma_a z0, w = rates + gyro
-    bias + sigma_g z1 (FRD); then, when ``walk`` (the noise on), the bias random walks
-    b += K sqrt(dt) z2, z3 (``accel_step``, ``gyro_step``: K sqrt(dt)).  force, rates (N, 3);
-    mass (N,); z (N, 12) the draws (4, 3) of each row; ab, gb (N, 3) in place."""
-    for i in range(force.shape[0]):
+def imu(X, out, mass, par, z, bias, f, w):
+    """One IMU sample of N rows: f = F / m + b_a + sigma_a z0 (F the output row's total force,
+    which excludes gravity), w = omega + b_g + sigma_g z1 (the state's body rates), FRD; then,
+    when par[2] (the noise on), the bias random walks b_a += K_a sqrt(dt) z2, b_g += K_g
+    sqrt(dt) z3.  X (N, 13), out (N, NOUT); mass (N,); par (sigma_a, sigma_g, walk, K_a
+    sqrt(dt), K_g sqrt(dt)); z (N, 12) the draws (4, 3) of each row; bias (N, 6) (b_a, b_g)
+    in place; f, w (N, 3) out."""
+    sa, sg, ka, kg = par[0], par[1], par[3], par[4]
+    for i in range(X.shape[0]):
         for j in range(3):
-            f[i, j] = force[i, j] / mass[i] + ab[i, j] + accel_sigma * z[i, j]
-            w[i, j] = rates[i, j] + gb[i, j] + gyro_sigma * z[i, 3 + j]
-    if walk:
-        for i in range(force.shape[0]):
+            f[i, j] = out[i, _FORCE + j] / mass[i] + bias[i, j] + sa * z[i, j]
+            w[i, j] = X[i, _RATES + j] + bias[i, 3 + j] + sg * z[i, 3 + j]
+    if par[2] != 0.0:
+        for i in range(X.shape[0]):
             for j in range(3):
-                ab[i, j] = ab[i, j] + accel_step * z[i, 6 + j]
-                gb[i, j] = gb[i, j] + gyro_step * z[i, 9 + j]
+                bias[i, j] = bias[i, j] + ka * z[i, 6 + j]
+                bias[i, 3 + j] = bias[i, 3 + j] + kg * z[i, 9 + j]
 
 
 @njit
@@ -152,3 +158,33 @@ def deck_errors(pos, q, e, white_sigma, att_sigma, z):
         qi = q[i]
         m = _mul(qi[0], qi[1], qi[2], qi[3], c, s * v0, s * v1, s * v2)
         _canonical(m[0], m[1], m[2], m[3], qi)
+
+
+@njit
+def ecef_to_geodetic(xyz, a, b, e2, out):
+    """(lat rad, lon rad, h m) rows (M, 3) of ECEF rows (M, 3) m: Heikkinen's closed form
+    (world.sensors.ecef_to_geodetic), each expression as the numpy one, left to right."""
+    ep2 = (a * a - b * b) / (b * b)
+    for i in range(xyz.shape[0]):
+        x, y, z = xyz[i, 0], xyz[i, 1], xyz[i, 2]
+        p = math.hypot(x, y)
+        F = 54.0 * b * b * z * z
+        G = p * p + (1.0 - e2) * z * z - e2 * (a * a - b * b)
+        c = e2 * e2 * F * p * p / (G * G * G)
+        s = np.cbrt(1.0 + c + math.sqrt(c * c + 2.0 * c))
+        k = s + 1.0 + 1.0 / s
+        P = F / (3.0 * k * k * G * G)
+        Q = math.sqrt(1.0 + 2.0 * e2 * e2 * P)
+        v = 0.5 * a * a * (1.0 + 1.0 / Q) - P * (1.0 - e2) * z * z / (Q * (1.0 + Q)) - (
+            0.5 * P * p * p
+        )
+        if v < 0.0:  # (np.maximum(v, 0): a NaN stays)
+            v = 0.0
+        r0 = -P * e2 * p / (1.0 + Q) + math.sqrt(v)
+        d = p - e2 * r0
+        U = math.hypot(d, z)
+        V = math.sqrt(d * d + (1.0 - e2) * z * z)
+        z0 = b * b * z / (a * V)
+        out[i, 0] = math.atan2(z + ep2 * z0, p)
+        out[i, 1] = math.atan2(y, x)
+        out[i, 2] = U * (1.0 - b * b / (a * V))

@@ -203,32 +203,14 @@ def geodetic_to_ecef(lat, lon, h):
 
 def ecef_to_geodetic(xyz):
     """(lat rad, lon rad, h m) of ECEF (..., 3) m: the exact closed form of Heikkinen (1982;
-    Zhu, IEEE Trans. AES 30(3), 1994), valid everywhere outside the Earth's centre region."""
+    Zhu, IEEE Trans. AES 30(3), 1994), valid everywhere outside the Earth's centre region
+    (compiled: sensor_kernels.ecef_to_geodetic)."""
     xyz = np.asarray(xyz, dtype=float)
-    x, y, z = xyz[..., 0], xyz[..., 1], xyz[..., 2]
-    a, b, e2 = WGS84_A, WGS84_B, WGS84_E2
-    ep2 = (a * a - b * b) / (b * b)
-    p = np.hypot(x, y)
-    F = 54.0 * b * b * z * z
-    G = p * p + (1.0 - e2) * z * z - e2 * (a * a - b * b)
-    c = e2 * e2 * F * p * p / (G * G * G)
-    s = np.cbrt(1.0 + c + np.sqrt(c * c + 2.0 * c))
-    k = s + 1.0 + 1.0 / s
-    P = F / (3.0 * k * k * G * G)
-    Q = np.sqrt(1.0 + 2.0 * e2 * e2 * P)
-    r0 = -P * e2 * p / (1.0 + Q) + np.sqrt(
-        np.maximum(
-            0.5 * a * a * (1.0 + 1.0 / Q)
-            - P * (1.0 - e2) * z * z / (Q * (1.0 + Q))
-            - 0.5 * P * p * p,
-            0.0,
-        )
-    )
-    U = np.hypot(p - e2 * r0, z)
-    V = np.sqrt((p - e2 * r0) ** 2 + (1.0 - e2) * z * z)
-    z0 = b * b * z / (a * V)
-    h = U * (1.0 - b * b / (a * V))
-    return np.arctan2(z + ep2 * z0, p), np.arctan2(y, x), h
+    rows = np.ascontiguousarray(xyz.reshape(-1, 3))
+    out = np.empty(rows.shape)
+    kern.ecef_to_geodetic(rows, WGS84_A, WGS84_B, WGS84_E2, out)
+    shape = xyz.shape[:-1]
+    return out[:, 0].reshape(shape), out[:, 1].reshape(shape), out[:, 2].reshape(shape)
 
 
 def _enu_rotation(lat, lon):
@@ -433,8 +415,19 @@ class Imu(Sensor):
 
     def _init_noise(self):
         self._mass = (math.nan, None)
-        self.gyro_bias = self.gyro_b0 * self.noise.normal(3)
-        self.accel_bias = self.accel_b0 * self.noise.normal(3)
+        self._par = (None, None)  # (dt, the kernel's parameters at that dt)
+        g = self.gyro_b0 * self.noise.normal(3)
+        self.bias = np.concatenate([self.accel_b0 * self.noise.normal(3), g], axis=1)
+
+    @property
+    def accel_bias(self):
+        """(N, 3) the accelerometer biases now (turn-on bias plus its random walk)."""
+        return self.bias[:, :3]
+
+    @property
+    def gyro_bias(self):
+        """(N, 3) the gyro biases now."""
+        return self.bias[:, 3:]
 
     def _mass_rows(self, mass):
         """(N,) masses of a scalar or per-row ``mass`` (the last scalar's kept)."""
@@ -448,13 +441,15 @@ class Imu(Sensor):
 
     def _measure(self, t, dt, X, out, mass):
         m = self._mass_rows(mass)
+        if dt != self._par[0]:  # (sigma_a, sigma_g, walk, K_a sqrt(dt), K_g sqrt(dt))
+            par = (self.accel_sigma, self.gyro_sigma, float(self.noisy),
+                   self.accel_rw * math.sqrt(dt), self.gyro_rw * math.sqrt(dt))
+            self._par = (dt, np.array(par))
         z = self.noise.take(12)  # (4, 3): white accel, white gyro, the two bias increments
         f, w = np.empty((self.n, 3)), np.empty((self.n, 3))
         # f = F / m + b_a + sigma_a z0, w = omega + b_g + sigma_g z1; when noisy the bias
         # random walk, b += K sqrt(dt) z2, z3 (compiled: sensor_kernels.imu)
-        kern.imu(out[:, _FORCE], X[:, _RATES], m, self.accel_sigma, self.gyro_sigma,
-                 self.noisy, self.accel_rw * math.sqrt(dt), self.gyro_rw * math.sqrt(dt), z,
-                 self.accel_bias, self.gyro_bias, f, w)
+        kern.imu(X, out, m, self._par[1], z, self.bias, f, w)
         return f, w
 
 
