@@ -26,11 +26,12 @@ from dataclasses import asdict, dataclass, field, replace
 import numpy as np
 from scipy.optimize import brentq, least_squares
 
+from . import dynamics
 from . import ground as gnd
 from .contact import contact_points
 from .frames import euler_to_dcm, inclined_ground_normal
 from .params import PI
-from .slots import CONTROL_NAMES, CONTROLS, EULER_STATE, EULER_STATE_NAMES, OUT
+from .slots import CONTROL_NAMES, CONTROLS, ENV, EULER_STATE, EULER_STATE_NAMES, OUT
 from .vehicle import Vehicle, condition, flag_names, make_env, outputs_to_dict
 
 OI = OUT.I
@@ -59,6 +60,13 @@ OUTCOMES = {
 CONTACT_TOL = 1e-3
 # the u, v, w, p, q, r rows of the Euler-form derivative: the six accelerations
 _ACC_ROWS = [*range(*EULER_STATE.spans["velocity"]), *range(*EULER_STATE.spans["rates"])]
+_JAC_STEPS = np.full(6, 1e-6)  # central-difference steps of the Jacobian (rad)
+# Newton's method (_newton), tried from each start before least_squares: at most this many
+# iterations, steps halved down to NEWTON_MIN_STEP, done at a residual norm of NEWTON_POLISHED
+# (m/s^2, rad/s^2; least_squares with xtol 1e-14 ends at 1e-16-1e-14)
+NEWTON_ITERATIONS = 30
+NEWTON_MIN_STEP = 1.0 / 64.0
+NEWTON_POLISHED = 1e-13
 
 
 @dataclass
@@ -187,23 +195,76 @@ class _Problem:
         self.veh = vehicle
         self.cond = cond
         self.env = trim_environment(vehicle, cond)
+        self.E = np.ascontiguousarray(np.broadcast_to(self.env, (2 * len(_JAC_STEPS), ENV.N)))
 
     def states(self, Z):
-        X = np.array([trim_state(self.cond, z[0], z[1]) for z in Z])
-        return X, np.asarray(Z)[:, 2:6]
+        """The 12-states of the rows of Z (trim_state of each row's attitude: made once per
+        distinct (phi, theta), the Jacobian's control steps share the attitude of z)."""
+        Z = np.asarray(Z, dtype=float)
+        X = np.empty((len(Z), EULER_STATE.N))
+        made = {}
+        for i, (phi, theta) in enumerate(Z[:, :2].tolist()):
+            x = made.get((phi, theta))
+            if x is None:
+                x = made[(phi, theta)] = trim_state(self.cond, phi, theta)
+            X[i] = x
+        return X, Z[:, 2:6]
 
     def evaluate(self, Z):
         X, U = self.states(Z)
-        return self.veh.evaluate_euler_batch(X, U, self.env)
+        OUT = np.zeros((len(X), dynamics.NOUT))
+        XD = np.zeros_like(X)
+        if len(X) > len(self.E):
+            self.E = np.ascontiguousarray(np.broadcast_to(self.env, (len(X), ENV.N)))
+        dynamics.evaluate_euler_batch(X, np.ascontiguousarray(U), self.E, self.veh.P, OUT, XD)
+        return OUT, XD
 
     def fun(self, z):
         return self.evaluate(z[None])[1][0, _ACC_ROWS]
 
     def jac(self, z):
-        h = np.array([1e-6, 1e-6, 1e-6, 1e-6, 1e-6, 1e-6])
+        h = _JAC_STEPS
         Z = np.vstack([z + np.diag(h), z - np.diag(h)])
         XD = self.evaluate(Z)[1][:, _ACC_ROWS]
         return ((XD[:6] - XD[6:]) / (2 * h)[:, None]).T
+
+    def fun_jac(self, z):
+        """fun(z) and jac(z) from one batched evaluation (the same rows, the same numbers)."""
+        h = _JAC_STEPS
+        XD = self.evaluate(np.vstack([z, z + np.diag(h), z - np.diag(h)]))[1][:, _ACC_ROWS]
+        return XD[0], ((XD[1:7] - XD[7:]) / (2 * h)[:, None]).T
+
+
+def _newton(prob: _Problem, z0, lo, hi):
+    """Newton's method on the square system of the six accelerations from z0, each step
+    halved until the residual norm falls, the trial point and its Jacobian in one batched
+    evaluation: (z, residual norm) once the norm is below NEWTON_POLISHED (or stops falling
+    below RESIDUAL_TOL), None when a step would leave the bounds (strictly inside them),
+    meets a singular Jacobian or finds no equilibrium in NEWTON_ITERATIONS."""
+    z = z0
+    r, J = prob.fun_jac(z)
+    nr = float(np.linalg.norm(r))
+    for _ in range(NEWTON_ITERATIONS):
+        if nr < NEWTON_POLISHED:
+            return z, nr
+        try:
+            dz = np.linalg.solve(J, -r)
+        except np.linalg.LinAlgError:
+            return None
+        t = 1.0
+        while True:
+            zt = z + t * dz
+            if not (np.all(zt > lo) and np.all(zt < hi)):  # (NaN fails too)
+                return None
+            rt, Jt = prob.fun_jac(zt)
+            nt = float(np.linalg.norm(rt))
+            if nt < nr:
+                break
+            t *= 0.5
+            if t < NEWTON_MIN_STEP:  # no descent: the round-off floor, or no root near
+                return (z, nr) if nr < RESIDUAL_TOL else None
+        z, r, J, nr = zt, rt, Jt, nt
+    return (z, nr) if nr < RESIDUAL_TOL else None
 
 
 def _guess(vehicle: Vehicle, cond: TrimCondition):
@@ -226,6 +287,13 @@ def trim(vehicle: Vehicle, cond: TrimCondition, guess=None, _continuation=True) 
     best = None
     for z0 in starts:
         z0 = np.clip(z0, lo + 1e-9, hi - 1e-9)
+        # Newton first (a few batched evaluations); its equilibrium is taken only when it is
+        # an attainable trim, else least_squares solves from the same start as it always did
+        quick = _newton(prob, z0, lo, hi)
+        if quick is not None:
+            found = _result(vehicle, prob, cond, *quick, lo, hi)
+            if found.converged:
+                return found
         sol = least_squares(
             prob.fun,
             z0,
@@ -456,23 +524,41 @@ class HoverTrim:
     reason: str = ""
 
 
+class _Vertical:
+    """vertical_force of one vehicle at one condition as a function of the collective: the
+    state and environment made once, each call one compiled evaluation (the same numbers
+    as Vehicle.evaluate of the same rows)."""
+
+    def __init__(self, vehicle: Vehicle, h_over_r=None, speed_axial=0.0):
+        x, E = condition(
+            speed=abs(speed_axial),
+            alpha=-np.sign(speed_axial) * np.pi / 2 if speed_axial else 0.0,
+            h_over_r=h_over_r,
+            R=vehicle.params.R,
+        )
+        self.X, self.E, self.P = x[None].copy(), E[None].copy(), vehicle.P
+        self.U = np.zeros((1, CONTROLS.N))
+        self.XD = np.zeros_like(self.X)
+
+    def __call__(self, collective):
+        """(upward force N, output row)."""
+        self.U[0, _COLLECTIVE] = collective
+        OUT = np.zeros((1, dynamics.NOUT))
+        dynamics.evaluate_batch(self.X, self.U, self.E, self.P, OUT, self.XD)
+        return -OUT[0, OI.total_force_Z], OUT[0]
+
+
 def vertical_force(vehicle: Vehicle, collective, h_over_r=None, speed_axial=0.0):
     """Upward force (N) of hull + rotors at level attitude; speed_axial > 0 climbs."""
-    x, E = condition(
-        speed=abs(speed_axial),
-        alpha=-np.sign(speed_axial) * np.pi / 2 if speed_axial else 0.0,
-        h_over_r=h_over_r,
-        R=vehicle.params.R,
-    )
-    out, _ = vehicle.evaluate(x, [0.0, 0.0, collective, 0.0], E)
-    return -out[OI.total_force_Z], out
+    return _Vertical(vehicle, h_over_r, speed_axial)(collective)
 
 
 def hover(vehicle: Vehicle, h_over_r=None, weight=None) -> HoverTrim:
     """Collective that balances the weight in hover (level attitude, V = 0)."""
     W = vehicle.params.values["mass.weight"] if weight is None else weight
     lo, hi = vehicle.params.control_limits[_COLLECTIVE]
-    f = lambda c: vertical_force(vehicle, c, h_over_r)[0] - W  # noqa: E731
+    vertical = _Vertical(vehicle, h_over_r)
+    f = lambda c: vertical(c)[0] - W  # noqa: E731
     flo, fhi = f(lo), f(hi)
     if flo > 0 or fhi < 0:
         return HoverTrim(
@@ -485,7 +571,7 @@ def hover(vehicle: Vehicle, h_over_r=None, weight=None) -> HoverTrim:
             "collective at its limit: the weight cannot be balanced",
         )
     c = brentq(f, lo, hi, xtol=1e-12)
-    _, out = vertical_force(vehicle, c, h_over_r)
+    _, out = vertical(c)
     return HoverTrim(
         True, c, out[OI.rot_power], out[OI.rot_thrust], -out[OI.hull_force_Z], out[OI.rot_lambda_i]
     )
@@ -495,9 +581,10 @@ def collective_for_power(vehicle: Vehicle, power, h_over_r=None):
     """Collective at which the rotors absorb ``power`` (W) in hover at level attitude."""
     lo, hi = vehicle.params.control_limits[_COLLECTIVE]
     lo = max(lo, 0.0)
+    vertical = _Vertical(vehicle, h_over_r)
 
     def f(c):
-        return vertical_force(vehicle, c, h_over_r)[1][OI.rot_power] - power
+        return vertical(c)[1][OI.rot_power] - power
 
     return brentq(f, lo, hi, xtol=1e-12)
 
