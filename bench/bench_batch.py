@@ -34,7 +34,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
-from shroudfan_sim.model import dynamics  # noqa: E402
+from shroudfan_sim.model import blades, dynamics  # noqa: E402
 from shroudfan_sim.model import ground as gnd  # noqa: E402
 from shroudfan_sim.model import rotors as rot  # noqa: E402
 from shroudfan_sim.model.atmosphere import G0, density  # noqa: E402
@@ -56,7 +56,7 @@ ARGS = Layout(
     "profile arguments",
     [scalar(n, "") for n in ("ua va wa p q r lx ly lz h hdot tau rho w_i".split())],
 )
-SOLVE = Layout("profile solve", [scalar(n, "") for n in "b0 b1 b2 mu2 gz lam it ph qh rh".split()])
+SOLVE = Layout("profile solve", [scalar(n, "") for n in "b0 b1 b2 mu2 gz dyn vz lam it".split()])
 AI, BI = ARGS.I, SOLVE.I
 
 
@@ -108,18 +108,19 @@ def gusts(n, nchunks, seed=5, sigma=1.5, tau=1.0):
     return g
 
 
-def run(kernel, P, X0, U, E0, nsteps, gust, mean_wind):
+def run(kernel, P, X0, U, E0, nsteps, gust, mean_wind, clock=time.perf_counter):
     """Fresh copies of the scenario, nsteps steps in chunks of CHUNK with the wind updated;
-    returns (seconds, mean regime iterations of the first stage of each step, final X)."""
+    returns (seconds of ``clock``, mean regime iterations of the first stage of each step,
+    final X)."""
     X, E = X0.copy(), E0.copy()
     OUT_ = np.zeros((X.shape[0], dynamics.NOUT))
     its = 0.0
-    t0 = time.perf_counter()
+    t0 = clock()
     for k in range(nsteps // CHUNK):
         E[:, WIND] = mean_wind + gust[k]
         kernel(X, U, E, P, DT, CHUNK, OUT_)
         its += OUT_[:, OI.rot_iterations].mean()
-    t = time.perf_counter() - t0
+    t = clock() - t0
     return t, its / max(nsteps // CHUNK, 1), X
 
 
@@ -229,39 +230,29 @@ def _inflow(P, a):
 
 
 @njit
-def _prep_rotor(A, U, P, B, pts_all):
-    """Everything solve_regime and rotor_loads need, per state (B) and the element table."""
+def _prep_rotor(A, U, P, B, tables):
+    """Everything solve_regime and the load pass need, per state (B) and its element table."""
     for i in range(A.shape[0]):
         a = A[i]
         vel, rr, gam, duct, skew, gc, dy, h_eff, on_g, fl = _inflow(P, a)
         vz = vel[2]
-        c0, c1, c2 = rot.blade_polynomial(
-            P,
-            U[i],
-            rr,
-            gam,
-            duct,
-            skew,
-            gc,
-            vz,
-            a[AI.lx],
-            a[AI.ly],
-            a[AI.lz],
-            h_eff,
-            on_g,
-            pts_all[i],
-        )
+        blades.fill_geometry(P, tables[i])
+        c0, c1, c2 = blades.blade_polynomial(
+            P, U[i], rr, gam, duct, skew, gc, vz, a[AI.lx], a[AI.ly], a[AI.lz], h_eff, on_g,
+            tables[i],
+        )  # fmt: skip
         B[i, BI.b0] = c0 - dy * vz
         B[i, BI.b1] = c1 + dy
         B[i, BI.b2] = c2
         B[i, BI.mu2] = gam[0] * gam[0] + gam[1] * gam[1]
         B[i, BI.gz] = gam[2]
+        B[i, BI.dyn] = dy
+        B[i, BI.vz] = vz
         lam, it, ok = rot.solve_regime(
             B[i, BI.b0], B[i, BI.b1], B[i, BI.b2], B[i, BI.mu2], B[i, BI.gz]
         )
         B[i, BI.lam] = lam
         B[i, BI.it] = it
-        B[i, BI.ph], B[i, BI.qh], B[i, BI.rh] = rr
 
 
 @njit
@@ -278,14 +269,14 @@ def _t_inflow(A, P, reps):
 @njit
 def _t_polynomial(A, U, P, reps, ground):
     s = 0.0
-    pts = np.empty((2, rot._NEL, 5))
+    T = blades.element_table(P)
     for _ in range(reps):
         for i in range(A.shape[0]):
             a = A[i]
             vel, rr, gam, duct, skew, gc, dy, h_eff, on_g, fl = _inflow(P, a)
-            c = rot.blade_polynomial(
+            c = blades.blade_polynomial(
                 P, U[i], rr, gam, duct, skew, gc, vel[2], a[AI.lx], a[AI.ly], a[AI.lz], h_eff,
-                on_g and ground, pts,
+                on_g and ground, T,
             )  # fmt: skip
             s += c[0] + c[1] + c[2]
     return s
@@ -304,20 +295,47 @@ def _t_solve(B, reps):
 
 
 @njit
-def _t_rotor_loads(B, pts_all, P, reps):
+def _t_loads(B, tables, P, reps):
+    """One load pass (both rotors) per state; each state's table is reused reps times (in
+    step_batch the one table stays in the L1 cache)."""
     s = 0.0
-    for _ in range(reps):
-        for i in range(B.shape[0]):
-            rr = (B[i, BI.ph], B[i, BI.qh], B[i, BI.rh])
-            up = rot.rotor_loads(P, 0, rr, B[i, BI.lam], pts_all[i])
-            lo = rot.rotor_loads(P, 1, rr, B[i, BI.lam], pts_all[i])
+    for i in range(B.shape[0]):
+        for _ in range(reps):
+            up, lo = blades.loads(P, B[i, BI.lam], tables[i])
             s += up[2] + lo[2] + up[7]
     return s
 
 
 @njit
-def _t_rotor_system(A, U, P, reps):
+def _t_stall_test(B, tables, P, reps):
+    s = 0
+    for i in range(B.shape[0]):
+        for _ in range(reps):
+            s += blades.n_stalled(P, tables[i], B[i, BI.lam])
+    return s
+
+
+@njit
+def _t_newton(B, tables, P, lam_prev, idx, reps):
+    """The post-stall re-solve (solve_regime_newton, warm) of the stalled states idx;
+    returns the residual evaluations per solve."""
+    n = 0
+    for i in idx:
+        for _ in range(reps):
+            lam, k, ok = rot.solve_regime_newton(
+                P, tables[i], B[i, BI.lam], lam_prev[i], B[i, BI.dyn], B[i, BI.vz],
+                B[i, BI.mu2], B[i, BI.gz], B[i, BI.b1], B[i, BI.b2],
+            )  # fmt: skip
+            n += k
+    return n / max(len(idx) * reps, 1)
+
+
+@njit
+def _t_rotor_system(A, U, P, hints, reps):
+    """rotor_system_into with the hints step_batch hands it (the state's previous inflow
+    and largest blade angle: hints[i] = (lambda_i, max_aoa))."""
     out = np.zeros(rot.NROT_OUT)
+    T = blades.element_table(P)
     s = 0.0
     for _ in range(reps):
         for i in range(A.shape[0]):
@@ -325,7 +343,9 @@ def _t_rotor_system(A, U, P, reps):
             air = (a[AI.ua], a[AI.va], a[AI.wa])
             rates = (a[AI.p], a[AI.q], a[AI.r])
             ground = (a[AI.lx], a[AI.ly], a[AI.lz], a[AI.h], a[AI.hdot])
-            rot.rotor_system(air, rates, U[i], ground, a[AI.rho], P, out)
+            rot.rotor_system_into(
+                air, rates, U[i], ground, a[AI.rho], P, out, T, hints[i, 0], hints[i, 1]
+            )
             s += out[RO.thrust]
     return s
 
@@ -368,53 +388,68 @@ def _t_anchors(X, E, P, reps):
 
 
 @njit
-def _t_derivs(X, U, E, P, reps):
+def _t_derivs(X, U, E, P, OUT_, reps):
+    """One whole evaluation (dynamics._derivs) with step_batch's hints from OUT_."""
     out = np.zeros(dynamics.NOUT)
     xd = np.zeros(dynamics.NSTATE)
+    T = blades.element_table(P)
     s = 0.0
     for _ in range(reps):
         for i in range(X.shape[0]):
-            dynamics.derivs(X[i], U[i], E[i], P, out, xd)
+            o = OUT_[i]
+            dynamics._derivs(
+                X[i], U[i], E[i], P, out, xd, T, o[OI.rot_lambda_i], o[OI.rot_max_aoa]
+            )
             s += xd[SI.velocity_w]
     return s
 
 
 def _best(fn, *args, repeat=3):
+    """Best CPU time of fn(*args) (the process's own time: other jobs on the machine stretch
+    the wall time, not this)."""
     fn(*args[:-1], 1)  # compile
     best = math.inf
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         fn(*args)
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, time.process_time() - t0)
     return best
 
 
 def profile(veh, quick):
-    """Per-evaluation cost (ns) of each sub-kernel on states sampled from the scenario."""
+    """Per-evaluation CPU time (ns) of each sub-kernel on states sampled from the scenario,
+    with the hints step_batch hands the rotors (each state's previous inflow and largest
+    blade angle)."""
     P = veh.P
     n = 64
     X0, U, E0 = scenario(veh, n)
     # sample states along a short landing run (turbulent wind, moving deck)
     gust = gusts(n, 4)
-    samples_X, samples_E, samples_U = [], [], []
+    samples_X, samples_E, samples_U, samples_O = [], [], [], []
     X, E = X0.copy(), E0.copy()
     OUT_ = np.zeros((n, dynamics.NOUT))
     for k in range(4):
         E[:, WIND] = np.array([-8.0, 0.0, 0.0]) + gust[k]
         dynamics.step_batch(X, U, E, P, DT, CHUNK, OUT_)
+        samples_O.append(OUT_.copy())  # the hints step_batch hands the state's next step
         samples_X.append(X.copy())
         samples_E.append(E.copy())
         samples_U.append(U.copy())
     X = np.concatenate(samples_X)
     E = np.concatenate(samples_E)
     U = np.concatenate(samples_U)
+    OH = np.concatenate(samples_O)
+    hints = np.ascontiguousarray(OH[:, [OI.rot_lambda_i, OI.rot_max_aoa]])
     m = X.shape[0]
     A = np.zeros((m, ARGS.N))
     _inputs(X, U, E, P, A)
     B = np.zeros((m, SOLVE.N))
-    pts_all = np.zeros((m, 2, rot._NEL, 5))
-    _prep_rotor(A, U, P, B, pts_all)
+    tables = np.zeros((m, blades.TABLE_SIZE))
+    _prep_rotor(A, U, P, B, tables)
     in_ge = A[:, AI.tau] > 0.0
+    a_lin = P[PI.a_lin]
+    stalled = np.array([blades.n_stalled(P, tables[i], B[i, BI.lam]) > 0 for i in range(m)])
+    idx = np.flatnonzero(stalled)
     reps = 20 if quick else 40
     ne = m * reps
     ns = lambda t: t / ne * 1e9  # noqa: E731
@@ -426,17 +461,33 @@ def profile(veh, quick):
     f["blade_polynomial (no image)"] = ns(_best(_t_polynomial, A, U, P, reps, False))
     f["blade_polynomial"] = ns(_best(_t_polynomial, A, U, P, reps, True))
     f["solve_regime"] = ns(_best(_t_solve, B, reps))
-    f["rotor_loads x 2"] = ns(_best(_t_rotor_loads, B, pts_all, P, reps))
-    f["rotor_system"] = ns(_best(_t_rotor_system, A, U, P, reps))
+    f["load pass"] = ns(_best(_t_loads, B, tables, P, reps))
+    f["stall test"] = ns(_best(_t_stall_test, B, tables, P, reps))
+    lam_prev = np.ascontiguousarray(hints[:, 0])
+    t_nw = _best(_t_newton, B, tables, P, lam_prev, idx, reps)
+    f["re-solve per stalled"] = t_nw / max(len(idx) * reps, 1) * 1e9
+    residuals = _t_newton(B, tables, P, lam_prev, idx, 1)
+    f["rotor_system"] = ns(_best(_t_rotor_system, A, U, P, hints, reps))
     f["contact_loads"] = ns(_best(_t_contact, X, E, P, reps))
     f["update_anchors (per step)"] = ns(_best(_t_anchors, X, E, P, reps))
-    f["derivs"] = ns(_best(_t_derivs, X, U, E, P, reps))
+    f["derivs"] = ns(_best(_t_derivs, X, U, E, P, OH, reps))
     _, its, _ = run(dynamics.step_batch, P, X0, U, E0, 40, gusts(n, 4), np.array([-8.0, 0.0, 0.0]))
     nstep = 100 if quick else 300
     g = gusts(n, nstep // CHUNK)
-    t = min(run(dynamics.step_batch, P, X0, U, E0, nstep, g, [-8.0, 0, 0])[0] for _ in range(3))
+    t = min(
+        run(dynamics.step_batch, P, X0, U, E0, nstep, g, [-8.0, 0, 0], time.process_time)[0]
+        for _ in range(3)
+    )
     f["rk4 step / 4"] = t / (n * nstep) / 4 * 1e9
-    return f, float(B[:, BI.it].mean()), its, float(in_ge.mean())
+    stats = {
+        "it_cold": float(B[:, BI.it].mean()),
+        "it_batch": its,
+        "frac_ge": float(in_ge.mean()),
+        "frac_stalled": float(stalled.mean()),
+        "frac_hint": float((hints[:, 1] > a_lin).mean()),
+        "residuals": residuals,
+    }
+    return f, stats
 
 
 # --- reference: minimal rigid-body RK4 batch -----------------------------------------------
@@ -549,37 +600,49 @@ def report_throughput(rows):
 
 
 def report_profile(veh, quick):
-    f, it_cold, it_batch, frac_ge = profile(veh, quick)
-    print("\n2. profile: compiled sub-kernels in isolation, ns per evaluation")
-    print(f"   ({frac_ge:.0%} of the sampled states have tau > 0: the deck is present)")
+    f, st = profile(veh, quick)
+    print("\n2. profile: compiled sub-kernels in isolation, CPU ns per evaluation")
+    print(f"   ({st['frac_ge']:.0%} of the sampled states have tau > 0: the deck is present;")
+    print(f"   {st['frac_stalled']:.0%} have blade sections past alpha_lin at the linear-lift")
+    print(f"   inflow, {st['frac_hint']:.0%} had them at the evaluation before)")
     geo = f["geometry"]
     hull = f["hull"]
     hull_ge = f["hull"] - f["hull (tau = 0)"]
     poly_img = f["blade_polynomial"] - f["blade_polynomial (no image)"]
+    poly = f["blade_polynomial (no image)"] - f["inflow_environment"]
+    fs, fh = st["frac_stalled"], st["frac_hint"]
+    # load passes per evaluation: one, and a second after a re-solve that the stall test
+    # (hinted states) did not replace
+    passes = 1.0 + max(fs - fh, 0.0)
     rotor = f["rotor_system"]
     contact = f["contact_loads"]
     anchors = f["update_anchors (per step)"] / 4.0
     total = f["rk4 step / 4"]
     eom = total - (geo + hull + rotor + contact + anchors)
+    resolve = f["re-solve per stalled"]
     table = [
         ("ground geometry (h, hdot, tau, rho)", geo),
         ("hull, Eqs. (aero_coeff), (rotary)", hull - hull_ge),
         ("hull ground-effect increments", hull_ge),
         ("rotor: inflow_environment", f["inflow_environment"]),
-        ("rotor: blade_polynomial w/o images", f["blade_polynomial (no image)"]),
+        ("rotor: blade_polynomial w/o images", poly),
         ("rotor: ground images per element", poly_img),
-        (f"rotor: solve_regime ({it_cold:.1f} it. cold)", f["solve_regime"]),
-        ("rotor: rotor_loads x 2", f["rotor_loads x 2"]),
-        ("rotor_system (all five steps)", rotor),
+        (f"rotor: solve_regime ({st['it_cold']:.1f} it. cold)", f["solve_regime"]),
+        (f"rotor: load pass x {passes:.2f}", f["load pass"] * passes),
+        (f"rotor: stall test x {fh:.2f}", f["stall test"] * fh),
+        (f"rotor: post-stall re-solve x {fs:.2f}", resolve * fs),
+        ("rotor_system (all, with the hints)", rotor),
         ("contact_loads", contact),
         ("update_anchors (per step / 4)", anchors),
         ("derivs (one whole evaluation)", f["derivs"]),
         ("rk4 step / 4 (in step_batch)", total),
         ("EOM + RK4 + call overhead (rest)", eom),
-    ]
+    ]  # fmt: skip
     for name, v in table:
         print(f"   {name:40s} {v:8.0f}  {v / total:6.1%}")
-    print(f"   regime iterations per solve in step_batch (first stage): {it_batch:.2f}")
+    print(f"   post-stall re-solve: {resolve:.0f} ns per stalled evaluation, ")
+    print(f"   {st['residuals']:.2f} residuals (one load pass {f['load pass']:.0f} ns)")
+    print(f"   regime iterations per solve in step_batch (first stage): {st['it_batch']:.2f}")
 
 
 def report_rigid(veh, rows, quick):

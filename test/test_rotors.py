@@ -370,24 +370,72 @@ def test_stalled_regime_solve_is_fast_and_exact(vehicle, c, hr, w, u):
     the former Illinois bracket), root equal to an independent brentq to 1e-12."""
     from scipy.optimize import brentq
 
+    from shroudfan_sim.model import blades as B
     from shroudfan_sim.model import rotors as M
 
     P = vehicle.P
     h = math.inf if hr is None else hr * R
     env = M.inflow_environment(P, u, 0.0, w, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, h, 0.0)
     vel, rr, gam, duct, skew, gc, dyn, h_eff, on_ground, _ = env
-    pts = np.empty((2, M._NEL, 5))
+    T = B.element_table(P)
     U = np.array([0.0, 0.0, c, 0.0])
-    c0, c1, c2 = M.blade_polynomial(
-        P, U, rr, gam, duct, skew, gc, vel[2], 0.0, 0.0, 1.0, h_eff, on_ground, pts
+    c0, c1, c2 = B.blade_polynomial(
+        P, U, rr, gam, duct, skew, gc, vel[2], 0.0, 0.0, 1.0, h_eff, on_ground, T
     )
     mu2 = gam[0] ** 2 + gam[1] ** 2
     lam0, _, _ = M.solve_regime(c0 - dyn * vel[2], c1 + dyn, c2, mu2, gam[2])
-    assert max(M.rotor_loads(P, j, rr, lam0, pts)[7] for j in (0, 1)) > P[M.PI.a_lin]
-    lam, n, ok = M.solve_regime_stalled(P, pts, lam0, dyn, vel[2], mu2, gam[2], c1 + dyn, c2)
+    assert max(ld[7] for ld in B.loads(P, lam0, T)) > P[M.PI.a_lin]
+    lam, n, ok = M.solve_regime_stalled(P, T, lam0, dyn, vel[2], mu2, gam[2], c1 + dyn, c2)
 
     def f(x):
-        return M._stalled_residual(P, pts, P[M.PI.e_hub], x, dyn, vel[2], mu2, gam[2])
+        return M._stalled_residual(P, T, x, dyn, vel[2], mu2, gam[2])
 
     ref = brentq(f, 0.5 * lam0, 1.5 * lam0, xtol=1e-16, rtol=4 * np.finfo(float).eps)
     assert ok and n <= 6 and abs(lam - ref) < 1e-12
+
+
+def test_the_kernels_tanh_is_libm_tanh_within_two_ulp():
+    """blades.tanh (arithmetic only, so that the element loops vectorise) against math.tanh:
+    at most 2 ulp apart over the range (most points equal), +-1 beyond |x| = 20, nan kept."""
+    from shroudfan_sim.model import blades
+
+    x = np.concatenate([np.linspace(-25.0, 25.0, 100001), np.geomspace(1e-300, 30.0, 20001)])
+    ours = np.array([blades.tanh(v) for v in x])
+    libm = np.array([math.tanh(v) for v in x])
+    ulp = np.abs(ours - libm) / np.spacing(np.abs(libm))
+    assert ulp.max() <= 2.0 and (ours == libm).mean() > 0.8
+    assert blades.tanh(21.0) == 1.0 and blades.tanh(-21.0) == -1.0
+    assert math.isnan(blades.tanh(math.nan)) and blades.tanh(0.0) == 0.0
+
+
+def test_the_vectorised_kernels_equal_the_scalar_kernels_before_them():
+    """rotor_system over a grid (linear lift, stalled blades, the image saturated near the
+    deck) and 40 RK4 steps of a deck landing (test/rotor_cases.py) against the scalar kernels
+    before the structure-of-arrays table (test/data/rotors_before_vectorised.json): bit for
+    bit where no tanh enters (linear lift, the image below its knee: the same operations in
+    the same order); elsewhere within 1e-13 of each output's largest magnitude over the
+    cases (the kernels' tanh is within 2 ulp of libm's; measured 1.4e-15)."""
+    import json
+    import os
+
+    import rotor_cases
+
+    with open(
+        os.path.join(os.path.dirname(__file__), "data", "rotors_before_vectorised.json")
+    ) as f:
+        before = {k: np.array(v) for k, v in json.load(f).items()}
+    now = rotor_cases.compute()
+    assert np.array_equal(now["inputs"], before["inputs"])
+    for key in ("shrouded", "free", "X", "OUT"):
+        a, b = before[key], now[key]
+        assert np.array_equal(np.isnan(a), np.isnan(b)), key
+        a, b = np.nan_to_num(a, posinf=0.0, neginf=0.0), np.nan_to_num(b, posinf=0.0, neginf=0.0)
+        scale = np.abs(a).max(axis=0)
+        assert np.all(np.abs(b - a) <= 1e-13 * scale), key
+    ins = before["inputs"]
+    for key, P in (("shrouded", Vehicle().P), ("free", Vehicle(shrouded=False).P)):
+        a, b = before[key], now[key]
+        linear = (a[:, RO.max_aoa] <= P[prm.PI.a_lin]) & (ins[:, 1] >= 2.0)
+        assert linear.sum() >= 8
+        same = (a == b) | (np.isnan(a) & np.isnan(b))
+        assert same[linear].all(), key

@@ -166,6 +166,19 @@ def _clearance(G, C, pn, pe, pd):
 
 
 @njit
+def _all_clear(P, lx, ly, lz, h_clear):
+    """No contact point can pass the plane's clear test of _clearance: the farthest of them
+    from the c.g. (the bounding sphere of the feet and the rim, |b . lambda| <= |b| |lambda|,
+    the factor covering the rounding of either side) lies within h_clear.  Then each
+    point's own test would skip it, so the loops are skipped with the same result."""
+    r2 = P[PI.rim_r] * P[PI.rim_r] + P[PI.rim_z] * P[PI.rim_z]
+    for i in range(int(P[PI.n_gear])):
+        bx, by, bz = gear_point(P, i)
+        r2 = max(r2, bx * bx + by * by + bz * bz)
+    return math.sqrt(r2 * (lx * lx + ly * ly + lz * lz)) * (1.0 + 1e-12) < h_clear
+
+
+@njit
 def gear_law(P):
     """The normal_law of a landing-gear leg and its damping (for the stiction damper)."""
     d_b = P[PI.gear_breakout]
@@ -211,6 +224,10 @@ def update_anchors(C, pn, pe, pd, vn, ve, vd, p, q, r, E, P, dt):
     nx, ny, nz = G[GP.normal_n], G[GP.normal_e], G[GP.normal_d]
     lx, ly, lz, h_clear = _clearance(G, C, pn, pe, pd)
     ng = int(P[PI.n_gear])
+    if _all_clear(P, lx, ly, lz, h_clear):  # every point clear: freed, as the loop frees it
+        for i in range(ng + N_RIM):
+            E[EI.held + i] = 0.0
+        return
     for i in range(ng + N_RIM):
         bx, by, bz, law, c = _contact_point(P, i)
         if bx * lx + by * ly + bz * lz < h_clear:  # clear of the plane (_clearance)
@@ -261,6 +278,8 @@ def contact_loads(C, pn, pe, pd, vn, ve, vd, p, q, r, E, P):
     ng = int(P[PI.n_gear])
     kt_ratio = P[PI.kt_ratio]
     lx, ly, lz, h_clear = _clearance(G, C, pn, pe, pd)
+    if _all_clear(P, lx, ly, lz, h_clear):
+        return X, Y, Z, L, M, N, ncon, fsum
     for i in range(ng + N_RIM):
         bx, by, bz, law, c = _contact_point(P, i)
         if bx * lx + by * ly + bz * lz < h_clear:  # clear of the plane (_clearance)

@@ -24,7 +24,8 @@ from .ground import NGROUND, plane_geometry, tau_of
 from .hull import hull_loads
 from .jit import njit, njit_parallel, prange
 from .params import PI
-from .rotors import NEL_TABLE, NROT_OUT, rotor_system_into
+from .blades import element_table
+from .rotors import NROT_OUT, rotor_system_into
 from .slots import ENV, EULER_STATE, EULER_STATE_NAMES, FLAG, GROUND, OUT, STATE, STATE_NAMES  # noqa: F401
 
 NSTATE = STATE.N
@@ -45,9 +46,9 @@ for _g in ("total", "hull", "rot", "contact"):
 
 
 @njit
-def _loads(pn, pe, pd, C, u, v, w, p, q, r, U, E, P, out, pts, lam_prev, aoa_prev):
+def _loads(pn, pe, pd, C, u, v, w, p, q, r, U, E, P, out, T, lam_prev, aoa_prev):
     """Hull + rotors + contact loads for one vehicle; fills ``out``, returns the inertial
-    velocity.  pts, lam_prev, aoa_prev: the rotors' scratch and hints (rotor_system_into)."""
+    velocity.  T, lam_prev, aoa_prev: the rotors' scratch and hints (rotor_system_into)."""
     # inertial velocity (the position equations of Eqs. motion equations)
     vn = C[0] * u + C[1] * v + C[2] * w
     ve = C[3] * u + C[4] * v + C[5] * w
@@ -70,7 +71,7 @@ def _loads(pn, pe, pd, C, u, v, w, p, q, r, U, E, P, out, pts, lam_prev, aoa_pre
 
     rot = out[_ROT : _ROT + NROT_OUT]
     rotor_system_into(
-        (ua, va, wa), (p, q, r), U, (lx, ly, lz, h, hdot), rho, P, rot, pts, lam_prev, aoa_prev
+        (ua, va, wa), (p, q, r), U, (lx, ly, lz, h, hdot), rho, P, rot, T, lam_prev, aoa_prev
     )
     w_i = out[OI.rot_w_i]
     if P[PI.shrouded] > 0.5:
@@ -162,11 +163,11 @@ def _accelerations(out, E, C, u, v, w, p, q, r, P):
 @njit
 def derivs(x, U, E, P, out, xd):
     """Time derivative of the 13-state (quaternion) form; fills ``out`` with the loads."""
-    _derivs(x, U, E, P, out, xd, np.empty(NEL_TABLE), math.nan, 0.0)
+    _derivs(x, U, E, P, out, xd, element_table(P), math.nan, 0.0)
 
 
 @njit
-def _derivs(x, U, E, P, out, xd, pts, lam_prev, aoa_prev):
+def _derivs(x, U, E, P, out, xd, T, lam_prev, aoa_prev):
     """derivs with the rotors' scratch and hints of rotor_system_into."""
     q0, q1, q2, q3 = x[SI.quat_w], x[SI.quat_x], x[SI.quat_y], x[SI.quat_z]
     nq = math.sqrt(q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3)
@@ -192,7 +193,7 @@ def _derivs(x, U, E, P, out, xd, pts, lam_prev, aoa_prev):
         E,
         P,
         out,
-        pts,
+        T,
         lam_prev,
         aoa_prev,
     )
@@ -235,7 +236,7 @@ def derivs_euler(x, U, E, P, out, xd):
         E,
         P,
         out,
-        np.empty(NEL_TABLE),
+        element_table(P),
         math.nan,
         0.0,
     )
@@ -285,12 +286,12 @@ def env_at(E, dt):
 def rk4_step(x, U, E, P, dt, out, work):
     """One classical RK4 step of the quaternion form, in place; ``out`` gets the loads at the
     start of the step.  ``work``: scratch of shape (7, NWORK)."""
-    _rk4(x, U, E, P, dt, out, work, np.empty(NEL_TABLE))
+    _rk4(x, U, E, P, dt, out, work, element_table(P))
 
 
 @njit
-def _rk4(x, U, E, P, dt, out, work, pts):
-    """rk4_step with the rotors' scratch ``pts``.  Each evaluation hands the rotors the
+def _rk4(x, U, E, P, dt, out, work, T):
+    """rk4_step with the rotors' scratch ``T``.  Each evaluation hands the rotors the
     inflow and largest blade angle of the one before it (the first: ``out``, the previous
     step's), so the post-stall solve starts warm; the hints live in the output rows only,
     so a vehicle's result does not depend on the order or grouping of the batch."""
@@ -301,18 +302,18 @@ def _rk4(x, U, E, P, dt, out, work, pts):
     xs = work[4, :NSTATE]
     Es = work[5, :NENV]
     tmp = work[6]
-    _derivs(x, U, E, P, out, k1, pts, out[OI.rot_lambda_i], out[OI.rot_max_aoa])
+    _derivs(x, U, E, P, out, k1, T, out[OI.rot_lambda_i], out[OI.rot_max_aoa])
     for i in range(NSTATE):
         xs[i] = x[i] + 0.5 * dt * k1[i]
     _env_at(E, 0.5 * dt, Es)
-    _derivs(xs, U, Es, P, tmp, k2, pts, out[OI.rot_lambda_i], out[OI.rot_max_aoa])
+    _derivs(xs, U, Es, P, tmp, k2, T, out[OI.rot_lambda_i], out[OI.rot_max_aoa])
     for i in range(NSTATE):
         xs[i] = x[i] + 0.5 * dt * k2[i]
-    _derivs(xs, U, Es, P, tmp, k3, pts, tmp[OI.rot_lambda_i], tmp[OI.rot_max_aoa])
+    _derivs(xs, U, Es, P, tmp, k3, T, tmp[OI.rot_lambda_i], tmp[OI.rot_max_aoa])
     for i in range(NSTATE):
         xs[i] = x[i] + dt * k3[i]
     _env_at(E, dt, Es)
-    _derivs(xs, U, Es, P, tmp, k4, pts, tmp[OI.rot_lambda_i], tmp[OI.rot_max_aoa])
+    _derivs(xs, U, Es, P, tmp, k4, T, tmp[OI.rot_lambda_i], tmp[OI.rot_max_aoa])
     for i in range(NSTATE):
         x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
     nq = math.sqrt(x[SI.quat_w] ** 2 + x[SI.quat_x] ** 2 + x[SI.quat_y] ** 2 + x[SI.quat_z] ** 2)
@@ -375,10 +376,10 @@ def evaluate_euler_batch(X, U, E, P, OUT, XD):
 def step_batch(X, U, E, P, dt, nsteps, OUT):
     """Advance every vehicle ``nsteps`` RK4 steps in place; OUT gets the last step's loads."""
     work = np.zeros((7, NWORK))
-    pts = np.empty(NEL_TABLE)
+    T = element_table(P)
     for i in range(X.shape[0]):
         for _ in range(nsteps):
-            _rk4(X[i], U[i], E[i], P, dt, OUT[i], work, pts)
+            _rk4(X[i], U[i], E[i], P, dt, OUT[i], work, T)
 
 
 @njit_parallel
@@ -386,6 +387,6 @@ def step_batch_parallel(X, U, E, P, dt, nsteps, OUT):
     """step_batch with the vehicles spread over the cores (same kernels, same results)."""
     for i in prange(X.shape[0]):
         work = np.zeros((7, NWORK))
-        pts = np.empty(NEL_TABLE)
+        T = element_table(P)
         for _ in range(nsteps):
-            _rk4(X[i], U[i], E[i], P, dt, OUT[i], work, pts)
+            _rk4(X[i], U[i], E[i], P, dt, OUT[i], work, T)

@@ -27,10 +27,11 @@ written with the components of gamma = (v + v_s) / (Omega R), gamma sin(alpha) =
 
 The computation is split into named steps, each a compiled function citing its equation:
 inflow_environment (velocities at the disk: flight, shroud, ground images, wake skew,
-dynamic ground effect), blade_polynomial (the blade-element side of Eq. regime as a
-polynomial in lambda_i), solve_regime (Eq. regime), rotor_loads (Eqs. 1b, the blade-element
-loads at the converged inflow) and write_outputs (dimensional loads, regime flags); the
-output slots are named in slots.ROTOR_OUT.
+dynamic ground effect), blades.blade_polynomial (the blade-element side of Eq. regime as
+a polynomial in lambda_i), solve_regime (Eq. regime), blades.loads (Eqs. 1b, the
+blade-element loads at the converged inflow) and write_outputs (dimensional loads, regime
+flags); the output slots are named in slots.ROTOR_OUT.  The blade elements live in
+blades.py as a structure-of-arrays table whose loops the compiler vectorises.
 
 Ground effect: the mirror image induces g(h) w_D along lambda at every blade element
 (g from the local height, so a tilted disk sees an inflow gradient), and the blade
@@ -50,9 +51,8 @@ the normal working state.
 
 import math
 
-import numpy as np
-
-from .frames import add_wrench
+from .blades import blade_polynomial, element_table, image_strength, loads, n_stalled
+from .blades import stalled_thrust
 from .ground import tau_of
 from .hull import duct_lift
 from .jit import njit, njit_inline
@@ -63,44 +63,6 @@ RO = ROTOR_OUT.I  # rotor output slots
 R1 = ONE_ROTOR.I  # slots of one rotor inside it (RO.upper + R1.CT, ...)
 CI = CONTROLS.I
 NROT_OUT = ROTOR_OUT.N
-
-# 3-point Gauss-Legendre on [-1, 1]
-_GL_X = (-0.7745966692414834, 0.0, 0.7745966692414834)
-_GL_W = (0.5555555555555556, 0.8888888888888888, 0.5555555555555556)
-_NR = 3
-_NPSI = 6
-_NEL = _NR * _NPSI
-_CPSI = tuple(math.cos(2.0 * math.pi * k / _NPSI) for k in range(_NPSI))
-_SPSI = tuple(math.sin(2.0 * math.pi * k / _NPSI) for k in range(_NPSI))
-# per blade element, kept from the polynomial pass for the load pass: the blade pitch and
-# U_T = aT + bT lambda_i, U_P = aP + bP lambda_i
-_TH, _AT, _BT, _AP, _BP = range(5)
-NEL_TABLE = (2, _NEL, 5)  # shape of that table (rotor_system_into's scratch)
-
-
-@njit
-def image_strength(P, h_over_r):
-    """Strength g of the rotors' mirror image: the image induces g w_D along lambda.
-
-    g = sum_m g_m tau^m (the tau series of Eq. perturbative_parameter), times the shroud
-    image factor when the hull is present, saturated smoothly above the knee g_k toward the
-    bound g_max (rotor_ground.image_saturation): g_k + (g_max - g_k) tanh((g - g_k) /
-    (g_max - g_k)), identical below the knee, C2 there (tanh'' (0) = 0), so that thrust and
-    moments keep continuous height derivatives down to touchdown; g_max < 1 keeps the
-    through-flow 1 - g positive.  Symmetric for g < 0.
-    """
-    t = tau_of(h_over_r)
-    g = t * (P[PI.g_img_0] + t * (P[PI.g_img_1] + t * P[PI.g_img_2]))
-    if P[PI.shrouded] > 0.5:
-        g *= P[PI.shroud_img]
-    gk = P[PI.g_sat_0]
-    span = P[PI.g_sat_1] - gk
-    a = abs(g)
-    if a > gk and span > 0.0:
-        a = gk + span * math.tanh((a - gk) / span)
-        g = a if g > 0.0 else -a
-    return g
-
 
 @njit
 def _regime_residual(lam, b0, b1, b2, mu2, gz):
@@ -115,32 +77,6 @@ def _rotor_frame(P, j, dC, dP):
     s = P[PI.sense_upper] if j == 0 else -P[PI.sense_upper]
     zj = (P[PI.z_upper] if j == 0 else P[PI.z_lower]) / P[PI.R]
     return s, zj, dC - s * dP
-
-
-@njit
-def _element(e, half, kr, kp, s, zj, ph, qh, rh):
-    """Blade element kr (radial Gauss point) x kp (azimuth step) of a rotor of sense s:
-    radius, quadrature weight, cos/sin psi, position, omega x r (in Omega R) and the unit
-    vector of the blade motion."""
-    rr = e + half * (_GL_X[kr] + 1.0)
-    wr = half * _GL_W[kr] / _NPSI
-    cp = _CPSI[kp]
-    sp = _SPSI[kp]
-    x = rr * cp
-    y = rr * sp
-    return (
-        rr,
-        wr,
-        cp,
-        sp,
-        x,
-        y,
-        qh * zj - rh * y,
-        rh * x - ph * zj,
-        ph * y - qh * x,
-        -s * sp,
-        s * cp,
-    )
 
 
 @njit_inline
@@ -222,60 +158,6 @@ def inflow_environment(P, u, v, w, p, q, r, lx, ly, lz, h, hdot):
 
 
 @njit_inline
-def blade_polynomial(P, U, rates, gam, duct, skew, gc, vz, lx, ly, lz, h_eff, ground, pts):
-    """Step 2: the blade-element side of Eq. (regime), C_T,BE = c0 + c1 lam + c2 lam^2.
-
-    Each element sees gamma_p = gam + omega x r + g_p (duct lx, duct ly, lz) (lam - vz), with
-    the image strength g_p from the element's own height (a tilted disk sees an inflow
-    gradient), so U_T = aT + bT lam and U_P = aP + bP lam are affine in lam and the lift
-    dL ~ a (theta U_T^2 - U_P U_T) is quadratic.  ``pts`` keeps theta, aT, bT, aP, bP of every
-    element for the load pass.
-    """
-    R = P[PI.R]
-    e = P[PI.e_hub]
-    a = P[PI.a]
-    tw = P[PI.twist]
-    rref = P[PI.r_ref]
-    ph, qh, rh = rates
-    gx, gy, gz = gam
-    skx, sky = skew
-    dA, dB = U[CI.lateral_cyclic], U[CI.longitudinal_cyclic]
-    c0 = 0.0
-    c1 = 0.0
-    c2 = 0.0
-    half = 0.5 * (1.0 - e)
-    for j in range(2):
-        s, zj, th0 = _rotor_frame(P, j, U[CI.collective], U[CI.differential_collective])
-        for kr in range(_NR):
-            for kp in range(_NPSI):
-                rr, wr, cp, sp, x, y, ox, oy, oz, etx, ety = _element(
-                    e, half, kr, kp, s, zj, ph, qh, rh
-                )
-                gp = gc
-                if ground:
-                    gp = gc + duct * (
-                        image_strength(P, (h_eff - R * (lx * x + ly * y + lz * zj)) / R) - gc
-                    )
-                let = duct * (lx * etx + ly * ety)
-                aT = rr + (gx + ox) * etx + (gy + oy) * ety - gp * vz * let
-                bT = gp * let
-                aP = -(gz + oz) + gp * lz * vz
-                bP = 1.0 - gp * lz - (skx * x + sky * y)
-                th = th0 + tw * (rr - rref) + dB * cp - dA * sp
-                ie = kr * _NPSI + kp
-                pts[j, ie, _TH] = th
-                pts[j, ie, _AT] = aT
-                pts[j, ie, _BT] = bT
-                pts[j, ie, _AP] = aP
-                pts[j, ie, _BP] = bP
-                c0 += wr * a * (th * aT * aT - aP * aT)
-                c1 += wr * a * (2.0 * th * aT * bT - (aP * bT + bP * aT))
-                c2 += wr * a * (th * bT * bT - bP * bT)
-    k = 0.5 * P[PI.sigma]
-    return c0 * k, c1 * k, c2 * k
-
-
-@njit_inline
 def solve_regime(b0, b1, b2, mu2, gz):
     """Step 3: Eq. (regime), b0 + b1 lam + b2 lam^2 = 2 lam sqrt(mu2 + (lam - gz)^2), by a
     bracketed Illinois iteration.  f(0) = b0 and f -> -/+inf for lam -> +/-inf, so a bracket
@@ -323,56 +205,16 @@ def solve_regime(b0, b1, b2, mu2, gz):
     return lam, 100, False
 
 
-@njit_inline
-def stall_lift(P, al, ex):
-    """Post-stall lift coefficient of a blade section at angle of attack al, ex = |al| -
-    alpha_lin > 0 past the linear range: Cl = sgn(alpha) a (alpha_lin + w tanh(ex / w))
-    (saturating at Cl_max, continuous in value and slope with the linear lift a alpha at
-    alpha_lin; rotor.lift_saturation_width w, sources in config/vehicle.yaml).
-    Returns (Cl, tanh(ex / w)) (the tanh for the slope d Cl / d alpha = a (1 - tanh^2))."""
-    w = P[PI.a_sat]
-    t = math.tanh(ex / w)
-    cl = P[PI.a] * (P[PI.a_lin] + w * t)
-    if al < 0.0:
-        cl = -cl
-    return cl, t
-
-
-@njit_inline
-def section(P, th, UT, UP):
-    """Lift and in-plane force of a blade section (coefficient form, before sigma/2):
-    linear lift dL ~ a (theta U_T^2 - U_P U_T) = a alpha U_T^2 up to |alpha| = alpha_lin, then
-    Cl = sgn(alpha) a (alpha_lin + w tanh((|alpha| - alpha_lin)/w)) (saturating at Cl_max,
-    continuous in value and slope) with the drag rise k_ps (|alpha| - alpha_lin)^2 (sources in
-    config/vehicle.yaml); in-plane dH ~ Cd U_T^2 + Cl U_T U_P (the lift tilted by the inflow
-    angle), which below alpha_lin is exactly the polynomial form of the module notes.
-    Returns (lift, in-plane force, |alpha|) (|alpha| = 0 where U_T ~ 0)."""
-    a = P[PI.a]
-    lift = a * (th * UT * UT - UP * UT)
-    tang = P[PI.cd0] * UT * UT + P[PI.cd2] * (th * UT - UP) ** 2 + a * (th * UT * UP - UP * UP)
-    aoa = 0.0
-    if UT > 1e-3:
-        al = th - UP / UT
-        aoa = abs(al)
-        e = aoa - P[PI.a_lin]
-        if e > 0.0:
-            cl = stall_lift(P, al, e)[0]
-            cd = P[PI.cd0] + P[PI.cd2] * al * al + P[PI.cd_ps] * e * e
-            lift = cl * UT * UT
-            tang = cd * UT * UT + cl * UT * UP
-    return lift, tang, aoa
-
-
 @njit
-def _stalled_residual(P, pts, e, lam, dyn, vz, mu2, gz):
+def _stalled_residual(P, T, lam, dyn, vz, mu2, gz):
     """Eq. (regime) with the post-stall blade sections: C_T,BE(lam) summed element by element
-    (no longer a polynomial) + the dynamic ground effect, minus the momentum side (the
-    residual of _stalled_residual_slope, for the bracketing steps of solve_regime_stalled)."""
-    return _stalled_residual_slope(P, pts, e, lam, dyn, vz, mu2, gz)[0]
+    (blades.stalled_thrust, no longer a polynomial) + the dynamic ground effect, minus the
+    momentum side (the residual of _stalled_residual_slope, for solve_regime_stalled)."""
+    return _stalled_residual_slope(P, T, lam, dyn, vz, mu2, gz)[0]
 
 
 @njit
-def solve_regime_stalled(P, pts, lam0, dyn, vz, mu2, gz, b1, b2):
+def solve_regime_stalled(P, T, lam0, dyn, vz, mu2, gz, b1, b2):
     """Eq. (regime) when blade elements stall, on the element-by-element residual f, from the
     linear-lift solution lam0 (f -> -/+inf for lam -> +/-inf because the post-stall lift is
     bounded, so a root exists).  Returns (lam, residual evaluations after f(lam0), converged).
@@ -388,8 +230,7 @@ def solve_regime_stalled(P, pts, lam0, dyn, vz, mu2, gz, b1, b2):
     3. Stop on the tolerance of solve_regime: f = 0, a bracket narrower than 1e-13 (1 + |lam|)
        or |f| < 1e-15.
     """
-    e = P[PI.e_hub]
-    f0 = _stalled_residual(P, pts, e, lam0, dyn, vz, mu2, gz)
+    f0 = _stalled_residual(P, T, lam0, dyn, vz, mu2, gz)
     if abs(f0) < 1e-15:  # the linear solution already meets the tolerance (marginal stall)
         return lam0, 0, True
     q = math.sqrt(mu2 + (lam0 - gz) ** 2)
@@ -400,7 +241,7 @@ def solve_regime_stalled(P, pts, lam0, dyn, vz, mu2, gz, b1, b2):
         step = 0.02 + 0.25 * abs(lam0)
     xa, fa = lam0, f0  # previous iterate
     xb = lam0 + sgn * step
-    fb = _stalled_residual(P, pts, e, xb, dyn, vz, mu2, gz)
+    fb = _stalled_residual(P, T, xb, dyn, vz, mu2, gz)
     n = 1
     while (fb > 0.0) == (f0 > 0.0) and abs(fb) >= 1e-15:
         if n >= 60:
@@ -413,7 +254,7 @@ def solve_regime_stalled(P, pts, lam0, dyn, vz, mu2, gz, b1, b2):
                 nxt = min(sec, 4.0 * d) if d > 0.0 else max(sec, 4.0 * d)
         xa, fa = xb, fb
         xb = xb + nxt
-        fb = _stalled_residual(P, pts, e, xb, dyn, vz, mu2, gz)
+        fb = _stalled_residual(P, T, xb, dyn, vz, mu2, gz)
         n += 1
     if abs(fb) < 1e-15:  # converged from one side (the secant steps of the search)
         return xb, n, True
@@ -423,7 +264,7 @@ def solve_regime_stalled(P, pts, lam0, dyn, vz, mu2, gz, b1, b2):
         x = xb - fb * (xb - xa) / (fb - fa) if fb != fa else 0.5 * (lo + hi)
         if not (min(lo, hi) < x < max(lo, hi)) or abs(fb) > 0.5 * abs(fa):
             x = 0.5 * (lo + hi)
-        fx = _stalled_residual(P, pts, e, x, dyn, vz, mu2, gz)
+        fx = _stalled_residual(P, T, x, dyn, vz, mu2, gz)
         n += 1
         if fx > 0.0:
             lo = x
@@ -436,37 +277,11 @@ def solve_regime_stalled(P, pts, lam0, dyn, vz, mu2, gz, b1, b2):
 
 
 @njit
-def _stalled_residual_slope(P, pts, e, lam, dyn, vz, mu2, gz):
-    """Eq. (regime) with the post-stall blade sections (section()'s lift summed element by
-    element, + the dynamic ground effect, minus the momentum side): the residual f and its
-    exact derivative d f / d lam (U_T, U_P are affine in lam: dU_T = bT, dU_P = bP; past
-    alpha_lin d Cl = a (1 - tanh^2) d alpha, d alpha = -(bP U_T - U_P bT) / U_T^2), for the
-    Newton steps of solve_regime_newton."""
-    half = 0.5 * (1.0 - e)
-    a, a_lin = P[PI.a], P[PI.a_lin]
-    ct = 0.0
-    dct = 0.0
-    for j in range(2):
-        for kr in range(_NR):
-            wr = half * _GL_W[kr] / _NPSI
-            for kp in range(_NPSI):
-                ie = kr * _NPSI + kp
-                th, bT, bP = pts[j, ie, _TH], pts[j, ie, _BT], pts[j, ie, _BP]
-                UT = pts[j, ie, _AT] + bT * lam
-                UP = pts[j, ie, _AP] + bP * lam
-                # section()'s lift, with its slope in the same pass (one division)
-                lift = a * (th * UT * UT - UP * UT)
-                dlift = a * (2.0 * th * UT * bT - bP * UT - UP * bT)
-                if UT > 1e-3:
-                    al = th - UP / UT
-                    ex = abs(al) - a_lin
-                    if ex > 0.0:
-                        cl, t = stall_lift(P, al, ex)
-                        lift = cl * UT * UT
-                        # d alpha U_T^2 = (U_P bT - bP U_T), U_P / U_T = th - alpha
-                        dlift = (a * (1.0 - t * t) * ((th - al) * bT - bP) + 2.0 * cl * bT) * UT
-                ct += wr * lift
-                dct += wr * dlift
+def _stalled_residual_slope(P, T, lam, dyn, vz, mu2, gz):
+    """Eq. (regime) with the post-stall blade sections (+ the dynamic ground effect, minus the
+    momentum side): the residual f and its exact derivative d f / d lam (blades.stalled_thrust
+    gives the blade side and its slope), for the Newton steps of solve_regime_newton."""
+    ct, dct = stalled_thrust(P, T, lam)
     k = 0.5 * P[PI.sigma]
     q = math.sqrt(mu2 + (lam - gz) ** 2)
     f = ct * k + dyn * (lam - vz) - 2.0 * lam * q
@@ -474,7 +289,7 @@ def _stalled_residual_slope(P, pts, e, lam, dyn, vz, mu2, gz):
 
 
 @njit
-def solve_regime_newton(P, pts, lam0, lam_prev, dyn, vz, mu2, gz, b1, b2):
+def solve_regime_newton(P, T, lam0, lam_prev, dyn, vz, mu2, gz, b1, b2):
     """Eq. (regime) with the post-stall sections by a safeguarded Newton iteration on the
     exact slope (_stalled_residual_slope), started from the previous evaluation's inflow
     lam_prev when it is close to the linear-lift solution lam0 (a warm start: 2-3
@@ -485,13 +300,12 @@ def solve_regime_newton(P, pts, lam0, lam_prev, dyn, vz, mu2, gz, b1, b2):
     (f''/2f') step^2 < 1e-15 (quadratic convergence; |f''/2f'| is O(10) here).
     If Newton finds no bracket in 12 residuals it hands over to solve_regime_stalled
     (from lam0).  Returns (lam, residual evaluations, converged)."""
-    e = P[PI.e_hub]
     x = lam0
     if math.isfinite(lam_prev) and abs(lam_prev - lam0) <= 0.25 * abs(lam0) + 0.01:
         x = lam_prev
     lo, hi = -math.inf, math.inf
     for n in range(1, 13):
-        f, d = _stalled_residual_slope(P, pts, e, x, dyn, vz, mu2, gz)
+        f, d = _stalled_residual_slope(P, T, x, dyn, vz, mu2, gz)
         if f == 0.0 or abs(f) < 1e-15:
             return x, n, True
         if f > 0.0:
@@ -508,59 +322,8 @@ def solve_regime_newton(P, pts, lam0, lam_prev, dyn, vz, mu2, gz, b1, b2):
         if abs(xn - x) < tol * (1.0 + abs(xn)):
             return xn, n, True
         x = xn
-    lam, n2, ok = solve_regime_stalled(P, pts, lam0, dyn, vz, mu2, gz, b1, b2)
+    lam, n2, ok = solve_regime_stalled(P, T, lam0, dyn, vz, mu2, gz, b1, b2)
     return lam, n + n2, ok
-
-
-@njit_inline
-def max_angle(P, pts, lam):
-    """Largest blade-section angle of attack at inflow lam, as section() computes it (the
-    stall test of rotor_system without integrating the loads)."""
-    m = 0.0
-    for j in range(2):
-        for ie in range(_NEL):
-            UT = pts[j, ie, _AT] + pts[j, ie, _BT] * lam
-            if UT > 1e-3:
-                aoa = abs(pts[j, ie, _TH] - (pts[j, ie, _AP] + pts[j, ie, _BP] * lam) / UT)
-                if aoa > m:
-                    m = aoa
-    return m
-
-
-@njit_inline
-def rotor_loads(P, j, rates, lam, pts):
-    """Step 4: force, moment (about the c.g.) and shaft torque of rotor j at the converged
-    inflow, in the coefficient scaling of Eq. (1b) before the factor sigma/2, and the largest
-    blade-section angle of attack: (Fx, Fy, Fz, Mx, My, Mz, Q, max_aoa).
-
-    Per element (section()): lift dL ~ a (theta U_T^2 - U_P U_T) along -z_B, in-plane drag
-    dH ~ cd0 U_T^2 + cd2 (theta U_T - U_P)^2 + a (theta U_T U_P - U_P^2) against the motion,
-    replaced past the linear lift range by the post-stall section.
-    """
-    e = P[PI.e_hub]
-    half = 0.5 * (1.0 - e)
-    ph, qh, rh = rates
-    s, zj, _ = _rotor_frame(P, j, 0.0, 0.0)
-    Fx = Fy = Fz = Mx = My = Mz = Qs = 0.0
-    max_aoa = 0.0
-    for kr in range(_NR):
-        for kp in range(_NPSI):
-            rr, wr, cp, sp, x, y, ox, oy, oz, etx, ety = _element(
-                e, half, kr, kp, s, zj, ph, qh, rh
-            )
-            ie = kr * _NPSI + kp
-            th = pts[j, ie, _TH]
-            UT = pts[j, ie, _AT] + pts[j, ie, _BT] * lam
-            UP = pts[j, ie, _AP] + pts[j, ie, _BP] * lam
-            lift, tang, aoa = section(P, th, UT, UP)
-            if aoa > max_aoa:
-                max_aoa = aoa
-            fx = -tang * etx * wr
-            fy = -tang * ety * wr
-            fz = -lift * wr
-            Fx, Fy, Fz, Mx, My, Mz = add_wrench(Fx, Fy, Fz, Mx, My, Mz, fx, fy, fz, x, y, zj)
-            Qs += rr * tang * wr
-    return Fx, Fy, Fz, Mx, My, Mz, Qs, max_aoa
 
 
 @njit_inline
@@ -657,6 +420,9 @@ def write_outputs(P, u, v, w, vz, lam, dyn, rho, upper, lower, max_aoa, gc, it, 
     out[RO.iterations] = it
 
 
+_NO_LOADS = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+
 @njit
 def rotor_system(air, rates, U, ground, rho, P, out):
     """Loads of the two rotors into ``out`` (slots.ROTOR_OUT, SI units, body axes).
@@ -666,19 +432,17 @@ def rotor_system(air, rates, U, ground, rho, P, out):
     ground normal in body axes, the height of the c.g. above the ground along it (m, inf out
     of ground effect) and its rate (m/s).
     """
-    pts = np.empty(NEL_TABLE)
-    rotor_system_into(air, rates, U, ground, rho, P, out, pts, math.nan, 0.0)
-
-
-_NO_LOADS = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    T = element_table(P)
+    rotor_system_into(air, rates, U, ground, rho, P, out, T, math.nan, 0.0)
 
 
 @njit
-def rotor_system_into(air, rates, U, ground, rho, P, out, pts, lam_prev, aoa_prev):
-    """rotor_system with the caller's element table ``pts`` (shape (2, _NEL, 5), no
-    allocation) and the previous evaluation of the same vehicle as a hint: its inflow
-    lam_prev (the warm start of the post-stall solve) and its largest blade angle aoa_prev
-    (nan and 0: none).  The hints change the work, not the equations."""
+def rotor_system_into(air, rates, U, ground, rho, P, out, T, lam_prev, aoa_prev):
+    """rotor_system with the caller's element table ``T`` (blades.element_table(P): its
+    geometry rows filled from this P; no allocation) and the previous evaluation of the same
+    vehicle as a hint: its inflow lam_prev (the warm start of the post-stall solve) and its
+    largest blade angle aoa_prev (nan and 0: none).  The hints change the work, not the
+    equations."""
     u, v, w = air
     lx, ly, lz, h, hdot = ground
     vel, rr, gam, duct, skew, gc, dyn, h_eff, on_ground, flags = inflow_environment(
@@ -686,7 +450,7 @@ def rotor_system_into(air, rates, U, ground, rho, P, out, pts, lam_prev, aoa_pre
     )
     vz = vel[2]
     c0, c1, c2 = blade_polynomial(
-        P, U, rr, gam, duct, skew, gc, vz, lx, ly, lz, h_eff, on_ground, pts
+        P, U, rr, gam, duct, skew, gc, vz, lx, ly, lz, h_eff, on_ground, T
     )
     # the dynamic ground effect's pressure on the disk adds dyn (lam - vz) to C_T (affine);
     # the momentum side keeps flight and shroud-induced velocity only (the image is external
@@ -698,22 +462,20 @@ def rotor_system_into(air, rates, U, ground, rho, P, out, pts, lam_prev, aoa_pre
     if aoa_prev > a_lin:
         # stalled at the previous evaluation: test the blade angles first (the numbers
         # section() computes, so the same decision) rather than integrate the loads twice
-        stalled = max_angle(P, pts, lam) > a_lin
+        stalled = n_stalled(P, T, lam) > 0
     else:
-        up = rotor_loads(P, 0, rr, lam, pts)
-        lo = rotor_loads(P, 1, rr, lam, pts)
+        up, lo = loads(P, lam, T)
         stalled = max(up[7], lo[7]) > a_lin
     if stalled:
         # past the linear lift range the blade thrust is no longer the polynomial: re-solve
         # element by element (the exact polynomial solve stays where no element stalls) and
         # integrate the loads again at that inflow
         lam, it2, converged = solve_regime_newton(
-            P, pts, lam, lam_prev, dyn, vz, mu2, gam[2], c1 + dyn, c2
+            P, T, lam, lam_prev, dyn, vz, mu2, gam[2], c1 + dyn, c2
         )
         it += it2
     if stalled or aoa_prev > a_lin:
-        up = rotor_loads(P, 0, rr, lam, pts)
-        lo = rotor_loads(P, 1, rr, lam, pts)
+        up, lo = loads(P, lam, T)
     if not converged:
         flags |= FLAG.regime_not_converged
     k_rot = 0.5 * P[PI.sigma]
