@@ -25,6 +25,7 @@ Figures:
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
 import sys
@@ -573,6 +574,7 @@ def main(argv=None):
     ap.add_argument(
         "--only", choices=("throughput", "profile", "rigid"), help="one part of the figures"
     )
+    ap.add_argument("--json", action="store_true", help="end with the figures as one JSON line")
     a = ap.parse_args(argv)
     t_start = time.perf_counter()
     veh = Vehicle()
@@ -586,9 +588,15 @@ def main(argv=None):
         report_throughput(rows)
     if a.only in (None, "profile"):
         report_profile(veh, a.quick)
+    rigid = None
     if a.only in (None, "rigid"):
-        report_rigid(veh, rows, a.quick)
+        rigid = report_rigid(veh, rows, a.quick)
     print(f"\n(bench took {time.perf_counter() - t_start:.0f} s)")
+    if a.json and a.only != "profile":  # (one line, the last: bench/bench_all.py reads it)
+        d = {"throughput": [{"n": n, "one_core": r[0][0], "all_cores": r[1][0]} for n, r in rows],
+             "rigid": None if rigid is None else dict(zip(("n", "one_core", "all_cores"), rigid)),
+             "cores": os.cpu_count(), "load_average": list(os.getloadavg())}
+        print(json.dumps(d))
 
 
 def report_throughput(rows):
@@ -653,6 +661,7 @@ def report_rigid(veh, rows, quick):
     s1, s2 = rows[-1][1][0][0], rows[-1][1][1][0]
     print(f"   N = {nrb}: one core {rb1:12.0f}, all cores {rb2:12.0f} vehicle-steps/s")
     print(f"   full model / rigid body: one core 1/{rb1 / s1:.0f}, all cores 1/{rb2 / s2:.0f}")
+    return nrb, rb1, rb2
 
 
 if __name__ == "__main__":

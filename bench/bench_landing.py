@@ -29,6 +29,7 @@ from __future__ import annotations
 import argparse
 import cProfile
 import io
+import json
 import os
 import pstats
 import sys
@@ -120,6 +121,8 @@ def campaign(seeds, workers, chunk, duration):
         f"fly_batch {s.worker_wall_s / s.landings:.3f} s per landing (worker mean), "
         f"{s.passed} passed; load average {os.getloadavg()[0]:.2f}"
     )
+    return {"landings": s.landings, "wall_s": s.wall_s, "landings_per_s": s.landings / s.wall_s,
+            "workers": workers, "passed": s.passed, "load_average": list(os.getloadavg())}
 
 
 def main(argv=None):
@@ -131,11 +134,14 @@ def main(argv=None):
     ap.add_argument("--campaign", type=int, default=0, help="campaign of N seeds a cell")
     ap.add_argument("--workers", type=int, default=2, help="campaign worker processes")
     ap.add_argument("--chunk", type=int, default=0, help="campaign chunk (0: the default)")
+    ap.add_argument("--json", action="store_true", help="end with the campaign's figures as JSON")
     a = ap.parse_args(argv)
     if a.campaign:
         from shroudfan_sim.scenarios.campaign import DEFAULT_CHUNK
 
-        campaign(a.campaign, a.workers, a.chunk or DEFAULT_CHUNK, a.duration)
+        d = campaign(a.campaign, a.workers, a.chunk or DEFAULT_CHUNK, a.duration)
+        if a.json:  # (one line, the last: bench/bench_all.py reads it)
+            print(json.dumps({"campaign": d}))
         return
     cfg = config(a.duration)
     sizes = [int(x) for x in a.sizes.split(",") if x]

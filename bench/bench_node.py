@@ -15,6 +15,7 @@ run listens to odom, rotor_inflow, /clock and /diagnostics as messages.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import struct
 import sys
@@ -128,13 +129,17 @@ def run_real_time(seconds, dom, extra=()):
 def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--seconds", type=float, default=10.0)
+    ap.add_argument("--json", action="store_true", help="a JSON line of the fast runs' figures")
     a = ap.parse_args(argv)
     dom = 90 + os.getpid() % 9
+    fast = []  # the real_time_factor 0 runs (--json: bench/bench_all.py reads the line)
     for what, extra in (
         ("sensors on (the default)", ()),
         ("sensors off", [("sensors.enabled", False)]),
     ):
         rtf, cpu, rate, nrtf = run_fast(a.seconds, dom, extra)
+        fast.append({"case": what, "sim_s_per_wall_s": rtf, "cpu": cpu, "node_figure": nrtf,
+                     "load_average": list(os.getloadavg())})
         print(
             "real_time_factor 0 (as fast as possible), 400 Hz RK4, publishing at 100 Hz sim "
             f"time, one subscriber, {what}:"
@@ -144,6 +149,8 @@ def main(argv=None):
             f"(node's own figure {nrtf}); "
             f"CPU {100 * cpu:.0f} % of one core; odom received {rate:.0f} per wall second"
         )
+    if a.json:
+        print(json.dumps({"fast": fast}), flush=True)
     for what, extra in (
         ("sensors on (the default)", ()),
         ("sensors on, 15 m/s wind with Dryden turbulence, a finite deck", WIND_DECK),

@@ -18,7 +18,7 @@ import numpy as np
 from scipy.linalg import solve_continuous_are
 
 from ..model import stability, trim
-from ..model.frames import euler_from_dcm_batch, euler_to_dcm_batch, quat_to_dcm_batch
+from ..model.jit import njit
 from ..model.slots import CONTROLS, EULER_STATE, STATE
 
 # state weights (u, v, w, phi, theta, psi, p, q, r, x, y, z) and control weights
@@ -118,25 +118,14 @@ def track_batch(g: Gains, X, target_ned, velocity_ned, target_yaw, h_over_r, int
     """TrimLQR.track for N vehicles at once (arrays with a leading vehicle axis; h_over_r
     NaN or beyond the table: no ground-effect feed-forward; ``integral``: (N, 3) integral of
     the position deviation x - x_ref, m s, for regulators with integral action)."""
-    C = quat_to_dcm_batch(X[:, _QUAT])
-    eul = euler_from_dcm_batch(C)
-    err = target_ned - X[:, _POS]
-    n = np.linalg.norm(err, axis=1)
-    err *= np.minimum(1.0, _MAX_POS_ERR / np.maximum(n, 1e-12))[:, None]
-    dpsi = (eul[:, 2] - target_yaw + math.pi) % (2 * math.pi) - math.pi
-    # the reference velocity in the trim attitude's body axes (heading: the reference's)
-    Ct = euler_to_dcm_batch(g.euler_trim[:, 0], g.euler_trim[:, 1], target_yaw)
-    dv = X[:, _VEL] - np.einsum("nji,nj->ni", Ct, velocity_ned)
-    dx = np.concatenate(
-        [
-            dv,
-            (eul[:, 0] - g.euler_trim[:, 0])[:, None],
-            (eul[:, 1] - g.euler_trim[:, 1])[:, None],
-            dpsi[:, None],
-            X[:, _RATES],
-            -err,
-        ],
-        axis=1,
+    dx = np.empty((len(X), 12))
+    track_dx(
+        np.ascontiguousarray(X, dtype=float),
+        np.ascontiguousarray(target_ned, dtype=float),
+        np.ascontiguousarray(velocity_ned, dtype=float),
+        np.ascontiguousarray(target_yaw, dtype=float),
+        np.ascontiguousarray(g.euler_trim, dtype=float),
+        dx,
     )
     u = g.u_trim - np.einsum("nij,nj->ni", g.K, dx)
     if integral is not None:
@@ -145,6 +134,58 @@ def track_batch(g: Gains, X, target_ned, velocity_ned, target_yaw, h_over_r, int
     ff = np.where(hr < g.hr[-1], np.interp(np.minimum(hr, g.hr[-1]), g.hr, g.dcoll), 0.0)
     u[:, CONTROLS.I.collective] += ff
     return np.clip(u, g.limits[:, 0], g.limits[:, 1])
+
+
+_Q0, _V0, _W0, _P0 = (STATE.slice(g).start for g in ("quat", "velocity", "rates", "position"))
+
+
+@njit
+def track_dx(X, target, vel, yaw, euler_trim, dx):
+    """The regulated state deviations of track_batch (velocity, Euler angles from the trim
+    with the heading from the reference, rates, position error limited to _MAX_POS_ERR),
+    compiled: numpy's operations in numpy's order (frames.quat_to_dcm_batch and
+    euler_from_dcm_batch, np.linalg.norm, frames.euler_to_dcm_batch, the einsum over the
+    reference velocity), so the same bits."""
+    for n in range(X.shape[0]):
+        x = X[n]
+        w, qx, qy, qz = x[_Q0], x[_Q0 + 1], x[_Q0 + 2], x[_Q0 + 3]
+        c00 = 1.0 - 2.0 * (qy * qy + qz * qz)
+        c10 = 2.0 * (qx * qy + w * qz)
+        c20 = 2.0 * (qx * qz - w * qy)
+        c21 = 2.0 * (qy * qz + w * qx)
+        c22 = 1.0 - 2.0 * (qx * qx + qy * qy)
+        phi = math.atan2(c21, c22)
+        s = -c20
+        theta = math.asin(-1.0 if s < -1.0 else (1.0 if s > 1.0 else s))
+        psi = math.atan2(c10, c00)
+        e0, e1, e2 = target[n, 0] - x[_P0], target[n, 1] - x[_P0 + 1], target[n, 2] - x[_P0 + 2]
+        norm = math.sqrt((e0 * e0 + e1 * e1) + e2 * e2)
+        big = norm if not norm < 1e-12 else 1e-12  # np.maximum (NaN kept)
+        f = _MAX_POS_ERR / big
+        f = f if not f > 1.0 else 1.0  # np.minimum (NaN kept)
+        e0, e1, e2 = e0 * f, e1 * f, e2 * f
+        dpsi = (psi - yaw[n] + math.pi) % (2 * math.pi) - math.pi
+        cf, sf = math.cos(euler_trim[n, 0]), math.sin(euler_trim[n, 0])
+        ct, st = math.cos(euler_trim[n, 1]), math.sin(euler_trim[n, 1])
+        cp, sp = math.cos(yaw[n]), math.sin(yaw[n])
+        Ct = np.empty((3, 3))
+        Ct[0, 0] = ct * cp
+        Ct[0, 1] = sf * st * cp - cf * sp
+        Ct[0, 2] = cf * st * cp + sf * sp
+        Ct[1, 0] = ct * sp
+        Ct[1, 1] = sf * st * sp + cf * cp
+        Ct[1, 2] = cf * st * sp - sf * cp
+        Ct[2, 0] = -st
+        Ct[2, 1] = sf * ct
+        Ct[2, 2] = cf * ct
+        v0, v1, v2 = vel[n, 0], vel[n, 1], vel[n, 2]
+        for i in range(3):
+            dx[n, i] = x[_V0 + i] - ((Ct[0, i] * v0 + Ct[1, i] * v1) + Ct[2, i] * v2)
+            dx[n, 6 + i] = x[_W0 + i]
+        dx[n, 3] = phi - euler_trim[n, 0]
+        dx[n, 4] = theta - euler_trim[n, 1]
+        dx[n, 5] = dpsi
+        dx[n, 9], dx[n, 10], dx[n, 11] = -e0, -e1, -e2
 
 
 class HoverLQR(TrimLQR):
