@@ -158,23 +158,37 @@ class Engine:
         """Advance the rows: one step while the actuators move toward U_cmd, else k steps in
         one compiled call.  Returns (steps taken, Health); non-finite rows are put back to
         their state before the step."""
+        n, X_good = self._advance(X, U, U_cmd, E, OUT, k)
+        return n, self.check(X, OUT, X_good)
+
+    def step_one(self, X, U, U_cmd, E, OUT, k=1):
+        """``step`` of a single row with its health as scalars, no Health arrays (SimCore's
+        cost per Python call): (steps taken, finite, speed m/s, body rate rad/s)."""
+        n, X_good = self._advance(X, U, U_cmd, E, OUT, k)
+        return (n, *self._check_one(X, OUT, X_good))
+
+    def _advance(self, X, U, U_cmd, E, OUT, k):
         n = 1 if self.actuate(U, U_cmd) else int(k)
         X_good = X.copy()
         m = self.substeps
         # looked up at each call (a test wraps dynamics.step_batch to see who steps)
         kernel = dynamics.step_batch_parallel if self.parallel else dynamics.step_batch
         kernel(X, U, E, self.P, self.dt / m if m > 1 else self.dt, n * m, OUT)
-        return n, self.check(X, OUT, X_good)
+        return n, X_good
+
+    def _check_one(self, X, OUT, X_good=None):
+        ok, sp, rt = dynamics.state_check(X[0], OUT[0])
+        if X_good is not None and not ok:
+            X[0] = X_good[0]
+            OUT[0, _FS] = 0.0
+        return ok, sp, rt
 
     def check(self, X, OUT, X_good=None):
         """Health of the rows (dynamics.state_check's figures; one compiled call for one row,
         vectorised for more); with X_good the non-finite rows are restored from it."""
         if len(X) == 1:  # (scalar arithmetic: numpy's per-call cost dominates one row)
-            ok, sp, rt = dynamics.state_check(X[0], OUT[0])
+            ok, sp, rt = self._check_one(X, OUT, X_good)
             div = not ok or sp > self.speed_absurd or rt > self.rate_absurd
-            if X_good is not None and not ok:
-                X[0] = X_good[0]
-                OUT[0, _FS] = 0.0
             return Health(np.array([ok]), np.array([sp]), np.array([rt]), np.array([div]))
         else:
             finite = np.isfinite(X).all(axis=1) & np.isfinite(OUT[:, _FS]).all(axis=1)
@@ -192,16 +206,20 @@ class Engine:
 
     def reason(self, health, i=0):
         """The text of vehicle i's divergence ('' if none)."""
-        if not health.finite[i]:
+        return self.reason_of(health.finite[i], health.speed[i], health.rate[i])
+
+    def reason_of(self, finite, speed, rate):
+        """The divergence text of one row's health figures ('' if none)."""
+        if not finite:
             return "non-finite state"
-        if health.speed[i] > self.speed_absurd:
+        if speed > self.speed_absurd:
             return (
-                f"speed {health.speed[i]:.1f} m/s: physically absurd "
+                f"speed {speed:.1f} m/s: physically absurd "
                 f"(> {ABSURD_SPEED_FACTOR:g} x envelope.speed_max)"
             )
-        if health.rate[i] > self.rate_absurd:
+        if rate > self.rate_absurd:
             return (
-                f"body rate {health.rate[i]:.1f} rad/s: physically absurd "
+                f"body rate {rate:.1f} rad/s: physically absurd "
                 f"(> {ABSURD_RATE_FACTOR:g} x envelope.rate_max)"
             )
         return ""
@@ -210,5 +228,9 @@ class Engine:
         """Per vehicle (or vehicle i alone, as a bool): beyond the flight envelope (speed_max,
         rate_max): a diagnostic."""
         if i is not None:
-            return bool(health.speed[i] > self.speed_max or health.rate[i] > self.rate_max)
+            return self.beyond(health.speed[i], health.rate[i])
         return (health.speed > self.speed_max) | (health.rate > self.rate_max)
+
+    def beyond(self, speed, rate):
+        """One row's speed (m/s) and body rate (rad/s) beyond the flight envelope."""
+        return bool(speed > self.speed_max or rate > self.rate_max)

@@ -700,13 +700,13 @@ class SimCore:
                 k = min(k, max(1, int(math.ceil((self._env_next - self.t) / self.dt - 1e-9))))
             if self._sensor_next < math.inf:  # up to the next sensor sample time
                 k = min(k, max(1, int(math.ceil((self._sensor_next - self.t) / self.dt - 1e-9))))
-            k, health = self.engine.step(
+            k, finite, speed, rate = self.engine.step_one(
                 self.X, self.U[None], self.U_cmd[None], self.E, self.OUT, k
             )
             self.steps += k
             self.t = self.steps * self.dt
             done += k
-            reason = self._divergence(health)
+            reason = self._divergence(finite, speed, rate)
             if reason:
                 self.diverged = True
                 self.diverged_reason = reason
@@ -731,14 +731,15 @@ class SimCore:
         """{sensor name: [measurements delivered by now]} (world.sensors; {} without)."""
         return {} if self.sensors is None else self.sensors.pop(self.t)
 
-    def _divergence(self, health):
-        """The engine's divergence text ('' if none); the envelope diagnostic meanwhile."""
-        if health.finite[0]:
-            beyond = self.engine.beyond_envelope(health, 0)
+    def _divergence(self, finite, speed, rate):
+        """The engine's divergence text ('' if none) of the row's health figures
+        (Engine.step_one); the envelope diagnostic meanwhile."""
+        if finite:
+            beyond = self.engine.beyond(speed, rate)
             if beyond and not self.beyond_envelope:
                 self.counters.envelope_exceeded += 1
             self.beyond_envelope = beyond
-        return self.engine.reason(health)
+        return self.engine.reason_of(finite, speed, rate)
 
     # -- outputs in ROS conventions ----------------------------------------------------------
     def odom(self):
