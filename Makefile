@@ -52,9 +52,13 @@ test-fast: setup
 lint: setup
 	$(VENV)/bin/ruff check .
 
+# Every figure of issue 23 in one table with the load average beside each (bench/bench_all.py:
+# the campaign, the batch kernels and the rigid body, sim_node, the JSBSim ratios; ~10 min,
+# `make bench BENCH=--quick` ~4 min); JSBSim from requirements-bench.txt (not in setup).
+BENCH ?=
 bench: setup
-	$(PY) bench/bench_model.py
-	$(PY) bench/bench_node.py
+	$(PY) -m pip install --quiet -r requirements-bench.txt
+	$(PY) bench/bench_all.py $(BENCH)
 
 tune: setup
 	$(PY) tools/tune_vehicle.py

@@ -18,7 +18,9 @@ not part of ``make setup``), its aircraft and scripts from ``jsbsim.get_default_
   and run_ic before it are not).
 
 Each round times a block of JSBSim calls then the same block of ours; the figures are the
-medians over the rounds (per call), the ratio is JSBSim's time over ours (> 1: ours faster).
+medians over the rounds (per call) of wall time, and of the process's CPU time beside them
+(other jobs on a shared machine move it least), the ratio is JSBSim's time over ours (> 1:
+ours faster).
 JSBSim's script notices go to /dev/null while it runs.
 """
 
@@ -60,14 +62,15 @@ def quiet_stdout():
 
 
 def _per_call(fn, n):
-    t0 = time.perf_counter()
+    """(wall s, CPU s of this process) per call of fn over n calls."""
+    t0, c0 = time.perf_counter(), time.process_time()
     for _ in range(n):
         fn()
-    return (time.perf_counter() - t0) / n
+    return (time.perf_counter() - t0) / n, (time.process_time() - c0) / n
 
 
 def step_rounds(rounds, steps):
-    """(JSBSim s per fdm.run(), ours s per SimCore.step()) of each round."""
+    """((wall, CPU) s per fdm.run(), (wall, CPU) s per SimCore.step()) of each round."""
     import jsbsim
 
     fdm = jsbsim.FGFDMExec(jsbsim.get_default_root_dir())
@@ -90,7 +93,8 @@ def step_rounds(rounds, steps):
 
 
 def trim_rounds(rounds):
-    """(JSBSim s per do_trim, ours s per trim) of each round, and whether every trim held."""
+    """((wall, CPU) s per do_trim, (wall, CPU) s per trim) of each round, and whether every
+    trim held."""
     import jsbsim
 
     fdm = jsbsim.FGFDMExec(jsbsim.get_default_root_dir())
@@ -101,22 +105,24 @@ def trim_rounds(rounds):
     conds = [TrimCondition(speed=v, h_over_r=1.0) for v in TRIM_SPEEDS]
 
     def jsb():
-        t = 0.0
+        t = c = 0.0
         for kt in C172_SPEEDS:
             fdm["ic/h-sl-ft"] = 3000.0
             fdm["ic/vc-kts"] = kt
             fdm["ic/gamma-deg"] = 0.0
             fdm.run_ic()
             fdm["propulsion/set-running"] = -1
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             fdm.do_trim(1)  # (raises jsbsim.TrimFailureError if it fails)
             t += time.perf_counter() - t0
-        return t / len(C172_SPEEDS)
+            c += time.process_time() - c0
+        return t / len(C172_SPEEDS), c / len(C172_SPEEDS)
 
     def ours():
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         ok = all(trim(veh, c).converged for c in conds)
-        return (time.perf_counter() - t0) / len(conds), ok
+        n = len(conds)
+        return ((time.perf_counter() - t0) / n, (time.process_time() - c0) / n), ok
 
     jsb()
     ours()  # (the first trims compile nothing: the kernels come from the cache)
@@ -130,14 +136,15 @@ def trim_rounds(rounds):
 
 
 def summary(rows):
-    a = statistics.median(r[0] for r in rows)
-    b = statistics.median(r[1] for r in rows)
-    return {
-        "jsbsim_us": a * 1e6,
-        "ours_us": b * 1e6,
-        "ratio": a / b,
-        "round_ratios": [r[0] / r[1] for r in rows],
-    }
+    """Medians over the rounds of wall time (and, under "cpu", of this process's CPU time:
+    the figure least moved by other jobs on the machine) and their ratio."""
+    d = {}
+    for key, k in (("wall", 0), ("cpu", 1)):
+        a = statistics.median(r[0][k] for r in rows)
+        b = statistics.median(r[1][k] for r in rows)
+        d[key] = {"jsbsim_us": a * 1e6, "ours_us": b * 1e6, "ratio": a / b,
+                  "round_ratios": [r[0][k] / r[1][k] for r in rows]}
+    return {**d["wall"], "cpu": d["cpu"]}
 
 
 def run(rounds, steps, trims):
@@ -177,12 +184,14 @@ def main(argv=None):
     dj, do = s["jsbsim_dt_s"] * 1e3, s["ours_dt_s"] * 1e3
     print(f"  JSBSim ah1s fdm.run()     {s['jsbsim_us']:8.1f} us  (dt {dj:.2f} ms)")
     print(f"  SimCore.step()            {s['ours_us']:8.1f} us  (dt {do:.2f} ms)")
-    print(f"  ratio JSBSim / ours       {s['ratio']:8.2f} x   (target >= 2)")
+    print(f"  ratio JSBSim / ours       {s['ratio']:8.2f} x   (target >= 2; CPU time "
+          f"{s['cpu']['ratio']:.2f} x)")
     print(f"trim ({trims} interleaved rounds of 5; medians per trim):")
     print(f"  JSBSim c172p do_trim(1)   {t['jsbsim_us'] / 1e3:8.2f} ms")
     print(f"  trim h/R 1, 10-14 m/s     {t['ours_us'] / 1e3:8.2f} ms"
           + ("" if t["all_converged"] else "  (NOT all converged)"))
-    print(f"  ratio JSBSim / ours       {t['ratio']:8.2f} x   (target >= 2)")
+    print(f"  ratio JSBSim / ours       {t['ratio']:8.2f} x   (target >= 2; CPU time "
+          f"{t['cpu']['ratio']:.2f} x)")
     return 0
 
 
