@@ -1,9 +1,11 @@
 #!/usr/bin/env python3
 """sim_node figures: real-time factor reached with real_time_factor 0 at 400 Hz and one
-subscriber, CPU use at real time, and the topic rates a subscriber measures.  Prints
-figures; asserts nothing.
+subscriber, CPU use at real time, and the topic rates a subscriber measures; and, in one
+process without DDS, the CPU time of one publish period of SimNode (integration, sensor
+sampling, messages) with the sensors on and off, best of ``--runs``, with ``--profile`` the
+cProfile of that loop.  Prints figures with the load average beside them; asserts nothing.
 
-    python bench/bench_node.py [--seconds 10]
+    python bench/bench_node.py [--seconds 10] [--runs 3] [--profile] [--only inproc|ros]
 
 The as-fast-as-possible figure is measured with one subscriber to odom taking the
 serialised messages (raw=True: a Python subscriber that deserialises every message cannot
@@ -16,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import struct
 import sys
@@ -25,6 +28,58 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
 from rosutil import Listener, start_node, stamp, stop  # noqa: E402
+
+PERIODS = 2000  # publish periods (20 s of sim time) per in-process run
+
+
+def load_average():
+    return "load average " + " ".join(f"{v:.2f}" for v in os.getloadavg())
+
+
+def in_process(sensors, runs, profile=False, live=False):
+    """Best CPU seconds of one publish period of SimNode._advance (real_time_factor 0, no
+    subscriber: nothing goes on the wire; ``live``: every publisher taken as subscribed, so
+    each message is built and handed to rclpy) over ``runs`` runs of PERIODS periods; with
+    ``profile`` the cProfile of one more run, printed."""
+    import cProfile
+    import pstats
+
+    import rclpy
+    from rclpy.parameter import Parameter
+
+    from shroudfan_sim.nodes.sim_node import SimNode
+
+    rclpy.init()
+    try:
+        over = [Parameter("real_time_factor", value=0.0), Parameter("command_timeout", value=0.0),
+                Parameter("initial.h_over_r", value=4.0)]
+        if not sensors:
+            over.append(Parameter("sensors.enabled", value=False))
+        node = rclpy.create_node("bench_sim_node", parameter_overrides=over)
+        sim = SimNode(node)
+        if live:
+            sim.refresh_matched(force=True)
+            sim._matched = dict.fromkeys(sim._matched, True)
+            sim._matched_at = math.inf
+        for _ in range(200):  # compiled, warm
+            sim._advance()
+        best = math.inf
+        for _ in range(runs):
+            c0 = time.process_time()
+            for _ in range(PERIODS):
+                sim._advance()
+            best = min(best, (time.process_time() - c0) / PERIODS)
+        if profile:
+            pr = cProfile.Profile()
+            pr.enable()
+            for _ in range(PERIODS):
+                sim._advance()
+            pr.disable()
+            pstats.Stats(pr).sort_stats("tottime").print_stats(18)
+        node.destroy_node()
+        return best
+    finally:
+        rclpy.try_shutdown()
 
 
 def cpu_seconds(pid):
@@ -130,9 +185,27 @@ def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--seconds", type=float, default=10.0)
     ap.add_argument("--json", action="store_true", help="a JSON line of the fast runs' figures")
+    ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument("--profile", action="store_true")
+    ap.add_argument("--only", choices=("inproc", "ros"))
     a = ap.parse_args(argv)
+    if a.only != "ros":
+        print(f"in one process, no DDS, 400 Hz RK4, 100 Hz publish period ({load_average()}):")
+        for what, sensors, live in (
+            ("sensors on (the default)", True, False),
+            ("sensors off", False, False),
+            ("sensors on, every message built and published (no DDS reader)", True, True),
+        ):
+            per = in_process(sensors, a.runs, a.profile and not live, live)
+            print(
+                f"  {what}: {1e6 * per:.1f} us CPU per period = {0.01 / per:.1f} sim s per "
+                f"CPU s (best of {a.runs} x {PERIODS} periods)", flush=True
+            )
+        if a.only == "inproc":
+            return
     dom = 90 + os.getpid() % 9
     fast = []  # the real_time_factor 0 runs (--json: bench/bench_all.py reads the line)
+    print(load_average())
     for what, extra in (
         ("sensors on (the default)", ()),
         ("sensors off", [("sensors.enabled", False)]),
@@ -162,6 +235,7 @@ def main(argv=None):
             f"CPU {100 * cpu:.1f} % of one core"
         )
         print("  topic rates, Hz: " + ", ".join(f"{k} {v:.1f}" for k, v in rates.items()))
+    print(load_average())
 
 
 if __name__ == "__main__":

@@ -623,6 +623,7 @@ class SensorSuite:
             kw = {"origin": origin} if cls is Fix else {}
             self.sensors[name] = cls(v, n, seed, on.get(name, True), noise, **kw)
         self.active = [s for s in self.sensors.values() if s.enabled]
+        self._order = tuple(self.sensors[k] for k in ("imu", "range", "fix", "deck_relative"))
         if step_rate is not None:
             for s in self.active:
                 rate = float(v[f"{s.name}.rate"])
@@ -652,16 +653,16 @@ class SensorSuite:
     def sample(self, t, X, out, E, deck_point_ned, deck_quat_ned):
         """Every due sensor measures: X (N, 13) state, out (N, NOUT) the loads at X, E (N,
         NENV) environment rows, the deck spot (N, 3) NED and its attitude (N, 4) deck -> NED."""
-        inputs = {
-            "imu": (X, out, self.mass),
-            "range": (X, E),
-            "fix": (X,),
-            "deck_relative": (X, deck_point_ned, deck_quat_ned),
-        }
-        late = t + T_EPS
-        for s in self.active:
-            if s._k * s.period <= late:  # (Sensor.sample's test, without the call when not due)
-                s.sample(t, *inputs[s.name])
+        imu, rng, fix, deck = self._order
+        late = t + T_EPS  # (Sensor.sample's own test, without the call when not due)
+        if imu.enabled and imu._k * imu.period <= late:
+            imu.sample(t, X, out, self.mass)
+        if rng.enabled and rng._k * rng.period <= late:
+            rng.sample(t, X, E)
+        if fix.enabled and fix._k * fix.period <= late:
+            fix.sample(t, X)
+        if deck.enabled and deck._k * deck.period <= late:
+            deck.sample(t, X, deck_point_ned, deck_quat_ned)
 
     def pop(self, t):
         return {s.name: s.pop(t) for s in self.active}
