@@ -213,18 +213,24 @@ def test_no_bare_index_outside_the_schema_modules():
 
 
 def test_rotor_steps_are_short():
-    """rotor_system is split into named steps, none longer than about 80 lines."""
-    path = os.path.join(ROOT, "shroudfan_sim", "model", "rotors.py")
-    with open(path, encoding="utf-8") as f:
-        tree = ast.parse(f.read())
-    funcs = {
-        n.name: n.end_lineno - n.lineno + 1 for n in tree.body if isinstance(n, ast.FunctionDef)
-    }
+    """rotor_system is split into named steps (rotors.py, the blade-element passes in
+    blades.py), none longer than about 80 lines."""
+    funcs = {}
+    for name in ("rotors.py", "blades.py"):
+        with open(os.path.join(ROOT, "shroudfan_sim", "model", name), encoding="utf-8") as f:
+            tree = ast.parse(f.read())
+        funcs.update(
+            {
+                n.name: n.end_lineno - n.lineno + 1
+                for n in tree.body
+                if isinstance(n, ast.FunctionDef)
+            }
+        )
     for step in (
         "inflow_environment",
         "blade_polynomial",
         "solve_regime",
-        "rotor_loads",
+        "loads",
         "write_outputs",
         "rotor_system",
     ):
