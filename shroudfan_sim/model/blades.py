@@ -164,6 +164,12 @@ def element_table(P):
     return T
 
 
+@njit_inline
+def _element(T, i):
+    """Element i's position (x, y, z, in R) and the unit vector of its blade motion."""
+    return T[_X + i], T[_Y + i], T[_Z + i], T[_ETX + i], T[_ETY + i]
+
+
 @njit
 def _image_rows(P, h_eff, lx, ly, lz, T):
     """Row g: the image strength at every element's own height (image_strength), the tanh of
@@ -199,11 +205,7 @@ def blade_polynomial(P, U, rates, gam, duct, skew, gc, vz, lx, ly, lz, h_eff, gr
     if ground:
         _image_rows(P, h_eff, lx, ly, lz, T)
     for i in range(NE):
-        x = T[_X + i]
-        y = T[_Y + i]
-        zj = T[_Z + i]
-        etx = T[_ETX + i]
-        ety = T[_ETY + i]
+        x, y, zj, etx, ety = _element(T, i)
         rr = T[_RR + i]
         ox = qh * zj - rh * y
         oy = rh * x - ph * zj
@@ -316,12 +318,10 @@ def loads(P, lam, T):
             T[_TANG + i] = tang if past else T[_TANG + i]
     for i in range(NE):
         wr = T[_WR + i]
-        x = T[_X + i]
-        y = T[_Y + i]
-        zj = T[_Z + i]
+        x, y, zj, etx, ety = _element(T, i)
         tang = T[_TANG + i]
-        fx = -tang * T[_ETX + i] * wr
-        fy = -tang * T[_ETY + i] * wr
+        fx = -tang * etx * wr
+        fy = -tang * ety * wr
         fz = -T[_LIFT + i] * wr
         T[_T0 + i] = fx
         T[_T1 + i] = fy
