@@ -189,6 +189,7 @@ def main(argv=None):
     ap.add_argument("--profile", action="store_true")
     ap.add_argument("--only", choices=("inproc", "ros"))
     a = ap.parse_args(argv)
+    inproc = {}  # case -> CPU s per period (in the --json line beside the ROS figures)
     if a.only != "ros":
         print(f"in one process, no DDS, 400 Hz RK4, 100 Hz publish period ({load_average()}):")
         for what, sensors, live in (
@@ -197,11 +198,15 @@ def main(argv=None):
             ("sensors on, every message built and published (no DDS reader)", True, True),
         ):
             per = in_process(sensors, a.runs, a.profile and not live, live)
+            inproc[what] = {"cpu_s_per_period": per, "sim_s_per_cpu_s": 0.01 / per,
+                            "load_average": list(os.getloadavg())}
             print(
                 f"  {what}: {1e6 * per:.1f} us CPU per period = {0.01 / per:.1f} sim s per "
                 f"CPU s (best of {a.runs} x {PERIODS} periods)", flush=True
             )
         if a.only == "inproc":
+            if a.json:
+                print(json.dumps({"inproc": inproc}), flush=True)
             return
     dom = 90 + os.getpid() % 9
     fast = []  # the real_time_factor 0 runs (--json: bench/bench_all.py reads the line)
@@ -223,7 +228,7 @@ def main(argv=None):
             f"CPU {100 * cpu:.0f} % of one core; odom received {rate:.0f} per wall second"
         )
     if a.json:
-        print(json.dumps({"fast": fast}), flush=True)
+        print(json.dumps({"fast": fast, "inproc": inproc}), flush=True)
     for what, extra in (
         ("sensors on (the default)", ()),
         ("sensors on, 15 m/s wind with Dryden turbulence, a finite deck", WIND_DECK),
