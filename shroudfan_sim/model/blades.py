@@ -84,7 +84,7 @@ def tanh(x):
     return math.copysign(base + num / den, x)
 
 
-@njit_inline
+@njit
 def image_constants(P):
     """The constants of image_strength, read from P once before an element loop (a load
     from P inside it could alias the table's stores and keep the loop scalar)."""
@@ -111,7 +111,7 @@ def _saturated(c, g):
     return (sat if g > 0.0 else -sat) if ((a > gk) & (span > 0.0)) else g
 
 
-@njit_inline
+@njit
 def image_strength(P, h_over_r):
     """Strength g of the rotors' mirror image: the image induces g w_D along lambda.
 
@@ -237,7 +237,7 @@ def blade_polynomial(P, U, rates, gam, duct, skew, gc, vz, lx, ly, lz, h_eff, gr
     return c0 * k, c1 * k, c2 * k
 
 
-@njit_inline
+@njit
 def section_constants(P):
     """The constants of section(), read from P once before an element loop."""
     return P[PI.a], P[PI.cd0], P[PI.cd2], P[PI.a_lin], P[PI.a_sat], P[PI.cd_ps]
@@ -268,7 +268,7 @@ def _post_stall(c, UT, UP, al):
     return cl * UT * UT, cd * UT * UT + cl * UT * UP, cl, t
 
 
-@njit_inline
+@njit
 def section(c, th, UT, UP):
     """Lift and in-plane force of a blade section (coefficient form, before sigma/2):
     linear lift dL ~ a (theta U_T^2 - U_P U_T) = a alpha U_T^2 up to |alpha| = alpha_lin, then
@@ -333,7 +333,7 @@ def loads(P, lam, T):
     return _rotor_sums(T, 0), _rotor_sums(T, NEL)
 
 
-@njit_inline
+@njit
 def _rotor_sums(T, i0):
     """The load pass's sums of one rotor (elements i0 .. i0 + NEL - 1), in element order."""
     Fx = Fy = Fz = Mx = My = Mz = Qs = 0.0
