@@ -665,4 +665,8 @@ class SensorSuite:
             deck.sample(t, X, deck_point_ned, deck_quat_ned)
 
     def pop(self, t):
-        return {s.name: s.pop(t) for s in self.active}
+        """{name: [measurements delivered by t]} of the enabled sensors."""
+        late = t + T_EPS  # (Sensor.pop's test, without the call when nothing is due)
+        return {
+            s.name: s.pop(t) if s._queue and s._queue[0][0] <= late else [] for s in self.active
+        }
