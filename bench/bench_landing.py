@@ -21,7 +21,11 @@ Figures:
      of --workers processes, chunks of --chunk) over sea states 3, 4, 5, wind over the deck
      0-30 m/s every 5 and -90-90 deg every 30 (147 cells, the full campaign's mix of
      speeds), SEEDS seeds a cell, into a temporary directory: wall time (cluster start
-     included), landings/s, the workers' mean fly_batch s per landing, the load average.
+     included), landings/s, the workers' mean fly_batch s per landing, the load average;
+  4. with --cpu SEEDS: the same campaign's chunks flown one after the other in this process
+     (campaign.fly_chunk, as a worker does; run it with OPENBLAS_NUM_THREADS=1, as Dask's
+     workers are), wall and CPU seconds per landing (CPU time: what a busy machine does not
+     inflate) and the landings/s two such cores would give.
 """
 
 from __future__ import annotations
@@ -98,13 +102,10 @@ def profile(cfg, n, top=25):
         print(x)
 
 
-def campaign(seeds, workers, chunk, duration):
-    """Fly the bench campaign on the embedded cluster; print its figures."""
-    import tempfile
-
+def campaign_spec(seeds, chunk, duration):
     from shroudfan_sim.scenarios import campaign as cmp
 
-    spec = cmp.Spec(
+    return cmp.Spec(
         sea_states=(3, 4, 5),
         wod_speeds=SPEEDS,
         wod_directions=(-90.0, -60.0, -30.0, 0.0, 30.0, 60.0, 90.0),
@@ -113,6 +114,15 @@ def campaign(seeds, workers, chunk, duration):
         dispersions=cmp.load_dispersions(),
         landing=config(duration),
     )
+
+
+def campaign(seeds, workers, chunk, duration):
+    """Fly the bench campaign on the embedded cluster; print its figures."""
+    import tempfile
+
+    from shroudfan_sim.scenarios import campaign as cmp
+
+    spec = campaign_spec(seeds, chunk, duration)
     with tempfile.TemporaryDirectory() as out:
         s = cmp.run(spec, out, workers=workers, progress=False)
     print(
@@ -121,8 +131,36 @@ def campaign(seeds, workers, chunk, duration):
         f"fly_batch {s.worker_wall_s / s.landings:.3f} s per landing (worker mean), "
         f"{s.passed} passed; load average {os.getloadavg()[0]:.2f}"
     )
-    return {"landings": s.landings, "wall_s": s.wall_s, "landings_per_s": s.landings / s.wall_s,
-            "workers": workers, "passed": s.passed, "load_average": list(os.getloadavg())}
+    return {
+        "landings": s.landings,
+        "wall_s": s.wall_s,
+        "landings_per_s": s.landings / s.wall_s,
+        "workers": workers,
+        "passed": s.passed,
+        "load_average": list(os.getloadavg()),
+    }
+
+
+def campaign_cpu(seeds, chunk, duration):
+    """The bench campaign's chunks in this process: wall and CPU s per landing."""
+    from shroudfan_sim.scenarios import campaign as cmp
+
+    spec = campaign_spec(seeds, chunk, duration)
+    by_chunk = cmp.chunks(spec)
+    first = by_chunk[min(by_chunk)]
+    cmp.fly_chunk(-1, first[:1], dict(spec.landing, **{"scenario.duration": 0.05}), spec.vehicle)
+    n, wall, cpu = 0, 0.0, 0.0
+    for cid, lds in sorted(by_chunk.items()):
+        t0, c0 = time.perf_counter(), time.process_time()
+        cmp.fly_chunk(cid, lds, spec.landing, spec.vehicle)
+        wall += time.perf_counter() - t0
+        cpu += time.process_time() - c0
+        n += len(lds)
+    print(
+        f"\ncampaign chunks in this process: {n} landings in chunks of {chunk}: "
+        f"{wall / n:.3f} s wall, {cpu / n:.3f} s CPU per landing "
+        f"(two such cores: {2 * n / cpu:.2f} landings/s); load average {os.getloadavg()[0]:.2f}"
+    )
 
 
 def main(argv=None):
@@ -135,7 +173,13 @@ def main(argv=None):
     ap.add_argument("--workers", type=int, default=2, help="campaign worker processes")
     ap.add_argument("--chunk", type=int, default=0, help="campaign chunk (0: the default)")
     ap.add_argument("--json", action="store_true", help="end with the campaign's figures as JSON")
+    ap.add_argument("--cpu", type=int, default=0, help="campaign chunks in process, N seeds")
     a = ap.parse_args(argv)
+    if a.cpu:
+        from shroudfan_sim.scenarios.campaign import DEFAULT_CHUNK
+
+        campaign_cpu(a.cpu, a.chunk or DEFAULT_CHUNK, a.duration)
+        return
     if a.campaign:
         from shroudfan_sim.scenarios.campaign import DEFAULT_CHUNK
 

@@ -80,7 +80,7 @@ def add_campaign(sub):
         "--chunk",
         type=count("--chunk", 1, 4096),
         default=None,
-        help="landings per batch (default 16)",
+        help="landings per batch (default 64)",
     )
     p.add_argument(
         "--workers",

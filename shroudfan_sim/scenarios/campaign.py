@@ -73,7 +73,11 @@ from .campaign_files import (
     write_table as write_table,
 )
 
-DEFAULT_CHUNK = 16  # landings per fly_batch call: the batch kernels' sweet spot on one core
+# landings per fly_batch call: a batch step's Python (the engine's checks, the world's calls)
+# is shared by its vehicles: 0.128 s CPU per landing in chunks of 64 against 0.215 s in
+# chunks of 16 (bench_landing --cpu 1, issue 23); a 64-landing batch holds ~90 MB of spot
+# motion over the 60 s
+DEFAULT_CHUNK = 64
 RETRIES = 3  # a chunk whose worker raised is run again up to this many times
 MANIFEST = "campaign.json"
 MAX_MANIFEST_BYTES = 16 * 2**20  # a campaign.json is a few kB
