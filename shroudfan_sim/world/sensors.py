@@ -415,7 +415,8 @@ class Imu(Sensor):
 
     def _init_noise(self):
         self._mass = (math.nan, None)
-        self._par = (None, None)  # (dt, the kernel's parameters at that dt)
+        self._par = np.array([self.accel_sigma, self.gyro_sigma, float(self.noisy), 0.0, 0.0])
+        self._par_dt = None  # the dt of the kernel's random-walk steps in _par
         g = self.gyro_b0 * self.noise.normal(3)
         self.bias = np.concatenate([self.accel_b0 * self.noise.normal(3), g], axis=1)
 
@@ -441,15 +442,15 @@ class Imu(Sensor):
 
     def _measure(self, t, dt, X, out, mass):
         m = self._mass_rows(mass)
-        if dt != self._par[0]:  # (sigma_a, sigma_g, walk, K_a sqrt(dt), K_g sqrt(dt))
-            par = (self.accel_sigma, self.gyro_sigma, float(self.noisy),
-                   self.accel_rw * math.sqrt(dt), self.gyro_rw * math.sqrt(dt))
-            self._par = (dt, np.array(par))
+        par = self._par  # (sigma_a, sigma_g, walk, K_a sqrt(dt), K_g sqrt(dt))
+        if dt != self._par_dt:
+            self._par_dt = dt
+            par[3], par[4] = self.accel_rw * math.sqrt(dt), self.gyro_rw * math.sqrt(dt)
         z = self.noise.take(12)  # (4, 3): white accel, white gyro, the two bias increments
-        f, w = np.empty((self.n, 3)), np.empty((self.n, 3))
+        f, w = np.empty((2, self.n, 3))
         # f = F / m + b_a + sigma_a z0, w = omega + b_g + sigma_g z1; when noisy the bias
         # random walk, b += K sqrt(dt) z2, z3 (compiled: sensor_kernels.imu)
-        kern.imu(X, out, m, self._par[1], z, self.bias, f, w)
+        kern.imu(X, out, m, par, z, self.bias, f, w)
         return f, w
 
 
