@@ -21,6 +21,7 @@ import math
 
 import numpy as np
 
+from .ground import tau_of
 from .jit import njit, njit_inline
 from .params import PI
 from .slots import CONTROLS
@@ -97,8 +98,7 @@ def image_constants(P):
 def _image_series(c, h_over_r):
     """The image strength before its saturation: the tau series (times the shroud factor)."""
     g0, g1, g2, k, _, _ = c
-    x = 0.0 if h_over_r < 0.0 else h_over_r
-    t = 1.0 / (math.sqrt(1.0 + 4.0 * x * x) + 2.0 * x)  # ground.tau_of (0 at h = inf)
+    t = tau_of(h_over_r)
     return t * (g0 + t * (g1 + t * g2)) * k
 
 

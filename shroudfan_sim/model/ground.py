@@ -12,25 +12,22 @@ import math
 
 import numpy as np
 
-from .jit import njit
+from .jit import njit, njit_inline
 from .slots import GROUND
 
 GP = GROUND.I
 NGROUND = GROUND.N
 
 
-@njit
+@njit_inline
 def tau_of(h_over_r):
     """Ground-effect perturbative parameter tau = sqrt(1 + 4 (h/R)^2) - 2 h/R (nomenclature).
 
     Written as 1 / (sqrt(1 + 4x^2) + 2x), which is the same number without the cancellation
-    at large h/R, tends to 1/(4 h/R) there and is exactly 0 for h/R = inf.
+    at large h/R, tends to 1/(4 h/R) there and is exactly 0 for h/R = inf (1 / inf), with h/R
+    < 0 taken as 0.  Branch-free (a select), so that a loop over blade elements vectorises.
     """
-    x = h_over_r
-    if x < 0.0:
-        x = 0.0
-    if x == math.inf:
-        return 0.0
+    x = 0.0 if h_over_r < 0.0 else h_over_r
     return 1.0 / (math.sqrt(1.0 + 4.0 * x * x) + 2.0 * x)
 
 
