@@ -21,7 +21,8 @@ Figures:
      of --workers processes, chunks of --chunk) over sea states 3, 4, 5, wind over the deck
      0-30 m/s every 5 and -90-90 deg every 30 (147 cells, the full campaign's mix of
      speeds), SEEDS seeds a cell, into a temporary directory: wall time (cluster start
-     included), landings/s, the workers' mean fly_batch s per landing, the load average;
+     included), landings/s, the workers' mean fly_batch s per landing, the load average,
+     and the worker processes' CPU time per landing (their rusage once they have ended);
   4. with --cpu SEEDS: the same campaign's chunks flown one after the other in this process
      (campaign.fly_chunk, as a worker does; run it with OPENBLAS_NUM_THREADS=1, as Dask's
      workers are), wall and CPU seconds per landing (CPU time: what a busy machine does not
@@ -122,15 +123,25 @@ def campaign(seeds, workers, chunk, duration):
 
     from shroudfan_sim.scenarios import campaign as cmp
 
+    import resource
+
     spec = campaign_spec(seeds, chunk, duration)
+    c0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     with tempfile.TemporaryDirectory() as out:
         s = cmp.run(spec, out, workers=workers, progress=False)
+    c1 = resource.getrusage(resource.RUSAGE_CHILDREN)  # the worker processes, ended
+    cpu = (c1.ru_utime + c1.ru_stime) - (c0.ru_utime + c0.ru_stime)
     print(
         f"\ncampaign: {s.landings} landings in {s.chunks} chunks of {chunk}, {workers} workers: "
         f"{s.wall_s:.1f} s wall, {s.landings / s.wall_s:.2f} landings/s, "
         f"fly_batch {s.worker_wall_s / s.landings:.3f} s per landing (worker mean), "
         f"{s.passed} passed; load average {os.getloadavg()[0]:.2f}"
     )
+    if cpu > 0:
+        print(
+            f"the workers' CPU time: {cpu / s.landings:.3f} s per landing (start and compile "
+            f"included; {workers} such cores: {workers * s.landings / cpu:.2f} landings/s)"
+        )
     return {
         "landings": s.landings,
         "wall_s": s.wall_s,
