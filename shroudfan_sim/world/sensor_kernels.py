@@ -161,7 +161,7 @@ def deck_errors(pos, q, e, white_sigma, att_sigma, z):
 
 
 @njit
-def ecef_to_geodetic(xyz, a, b, e2, out):
+def ecef_to_geodetic(xyz, a, b, e2, llh):
     """(lat rad, lon rad, h m) rows (M, 3) of ECEF rows (M, 3) m: Heikkinen's closed form
     (world.sensors.ecef_to_geodetic), each expression as the numpy one, left to right."""
     ep2 = (a * a - b * b) / (b * b)
@@ -185,6 +185,6 @@ def ecef_to_geodetic(xyz, a, b, e2, out):
         U = math.hypot(d, z)
         V = math.sqrt(d * d + (1.0 - e2) * z * z)
         z0 = b * b * z / (a * V)
-        out[i, 0] = math.atan2(z + ep2 * z0, p)
-        out[i, 1] = math.atan2(y, x)
-        out[i, 2] = U * (1.0 - b * b / (a * V))
+        llh[i, 0] = math.atan2(z + ep2 * z0, p)
+        llh[i, 1] = math.atan2(y, x)
+        llh[i, 2] = U * (1.0 - b * b / (a * V))

@@ -207,10 +207,10 @@ def ecef_to_geodetic(xyz):
     (compiled: sensor_kernels.ecef_to_geodetic)."""
     xyz = np.asarray(xyz, dtype=float)
     rows = np.ascontiguousarray(xyz.reshape(-1, 3))
-    out = np.empty(rows.shape)
-    kern.ecef_to_geodetic(rows, WGS84_A, WGS84_B, WGS84_E2, out)
+    llh = np.empty(rows.shape)
+    kern.ecef_to_geodetic(rows, WGS84_A, WGS84_B, WGS84_E2, llh)
     shape = xyz.shape[:-1]
-    return out[:, 0].reshape(shape), out[:, 1].reshape(shape), out[:, 2].reshape(shape)
+    return llh[:, 0].reshape(shape), llh[:, 1].reshape(shape), llh[:, 2].reshape(shape)
 
 
 def _enu_rotation(lat, lon):
