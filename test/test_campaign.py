@@ -493,6 +493,15 @@ def test_changed_inputs_with_the_same_out_refused(tmp_path, landing_file, capsys
         assert cli.main(["campaign", *args]) == 2
         err = capsys.readouterr().err
         assert "holds a campaign of other inputs" in err and flag.strip("-") in err
+    # without --chunk a rerun takes the campaign's own (64 is the default since issue 23,
+    # 16 before: a campaign begun before would otherwise be refused for its chunk)
+    args = [a for i, a in enumerate(base) if "--chunk" not in base[max(i - 1, 0) : i + 1]]
+    args[args.index("--seeds") + 1] = "4"
+    assert cmp.resumed_chunk(str(tmp_path)) == 2 != cmp.DEFAULT_CHUNK
+    assert cli.main(["campaign", *args]) == 2
+    err = capsys.readouterr().err
+    assert "holds a campaign of other inputs" in err and "seeds" in err and "chunk" not in err
+    assert cmp.resumed_chunk(str(tmp_path / "none")) is None
     assert (
         cli.main(["campaign", *base, "--landing", os.path.join(ROOT, "config", "landing.yaml")])
         == 2

@@ -80,7 +80,7 @@ def add_campaign(sub):
         "--chunk",
         type=count("--chunk", 1, 4096),
         default=None,
-        help="landings per batch (default 64)",
+        help="landings per batch (default: the campaign's own when OUT holds one, else 64)",
     )
     p.add_argument(
         "--workers",
@@ -146,7 +146,7 @@ def _cmd_campaign(a):
         wod_directions=tuple(a.wod_directions),
         seeds=a.seeds,
         seed=a.seed,
-        chunk=a.chunk or cmp.DEFAULT_CHUNK,
+        chunk=a.chunk or cmp.resumed_chunk(out) or cmp.DEFAULT_CHUNK,
         dispersions=config_input(
             "--dispersions",
             a.dispersions,

@@ -511,6 +511,18 @@ def _say(log, line):
         log(line)
 
 
+def resumed_chunk(out):
+    """The chunk of the campaign already in OUT (its campaign.json), None without one: a rerun
+    that gives no --chunk resumes with the campaign's own (a default changed since it began
+    would otherwise refuse it as a campaign of other inputs)."""
+    try:
+        doc = json.loads(read_text(os.path.join(out, MANIFEST), MAX_MANIFEST_BYTES))
+        chunk = doc["inputs"]["chunk"]
+    except (OSError, ValueError, TypeError, KeyError):
+        return None  # (prepare says what is wrong with it)
+    return chunk if isinstance(chunk, int) and not isinstance(chunk, bool) and chunk >= 1 else None
+
+
 def _write_manifest(path, doc):
     try:
         atomic_write(path, lambda tmp: _write_json(tmp, doc))
