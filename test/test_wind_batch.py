@@ -82,3 +82,32 @@ def test_time_backwards_is_refused():
     batch.velocity(1.0, np.arange(2), X[:, POS], X[:, VEL], C)
     with pytest.raises(ValueError, match="backwards"):
         batch.velocity(0.5, np.arange(2), X[:, POS], X[:, VEL], C)
+
+
+def test_rows_on_their_own_clocks_and_replaced_rows():
+    """rl/'s sub-environments: each row at its own time (one array of times) and a row given
+    a new episode's wind (set_row) from its start; each equal to its own Wind.velocity."""
+    alone, batch = winds(), wb.WindBatch(winds())
+    exact = wb.blas_order_matches()
+    offset = np.arange(N) * 0.37  # every row's clock its own
+    # the winds of new episodes (other seeds, gusts, models), one copy each side: the batch
+    # draws from its wind's own Generator
+    fresh, fresh_batch = winds()[::-1], winds()[::-1]
+    for k, (t, rows, Xa) in enumerate(flight(steps=200)):
+        if k == 120:  # rows 0, 2 and 3 start new episodes: their clocks from 0 again
+            for i in (0, 2, 3):
+                alone[i] = fresh[i]
+                batch.set_row(i, fresh_batch[i])
+                offset[i] = -t
+        ts = t + offset[rows]
+        Cb = quat_to_dcm_batch(Xa[:, QUAT])
+        ref = np.array(
+            [alone[i].velocity(ts[j], Xa[j, POS], Cb[j] @ Xa[j, VEL]) for j, i in enumerate(rows)]
+        )
+        got = batch.velocity(ts, rows, Xa[:, POS], Xa[:, VEL], Cb)
+        if exact:
+            assert np.array_equal(ref, got), (k, np.argwhere(ref != got)[:3])
+        else:
+            assert np.allclose(ref, got, rtol=0.0, atol=1e-9)
+    # row 2's new wind is the von Karman one (winds()[7]): its own velocity call from then on
+    assert list(batch.kernel) == [i not in (2, 7) for i in range(N)]

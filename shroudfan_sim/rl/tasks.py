@@ -34,6 +34,7 @@ from ..model.vehicle import make_env, make_state
 from ..scenarios import campaign, landing
 from ..sim.engine import FlightDeck, sample_wind
 from ..world import wind as windmod
+from ..world.wind_batch import WindBatch
 from .flight import BatchFlight
 
 _POS, _VEL, _QUAT, _RATES = (STATE.slice(g) for g in ("position", "velocity", "quat", "rates"))
@@ -198,6 +199,7 @@ class LandingFlight(BatchFlight):
         self.deck = None  # engine.FlightDeck of the ship (one design: the first episode's)
         self.k0 = np.zeros(n, dtype=np.int64)  # the control step of each row's chunk start
         self.winds = [None] * n
+        self._wind_batch = None  # world.wind_batch over the rows' winds, once all have one
         self.ships = [None] * n
         self.cases = [None] * n
         self.autopilots = [None] * n  # the reference autopilot of each episode (rl/evaluate)
@@ -235,6 +237,8 @@ class LandingFlight(BatchFlight):
         if self.deck is None:
             self.deck = FlightDeck.of_ship(ev.ship, landing.SEA_HEIGHT)
         self.winds[i], self.cases[i], self.autopilots[i] = ev.wind, case, ap
+        if self._wind_batch is not None:
+            self._wind_batch.set_row(i, ev.wind)
         self.ships[i] = ev.ship
         self.suites[i] = self.new_sensors(case.seed, noise=case.sensor_noise)
         self.mon.reset_rows([i])
@@ -261,7 +265,12 @@ class LandingFlight(BatchFlight):
         Xa, Ea = self.X[rows], self.E[rows]
         over = self.deck.over(Xa[:, _POS], self.spot_pos[rows], C)
         Ea[:, _GROUND] = self.deck.ground(over, plane)
-        sample_wind(Ea, Xa, t, [self.winds[i] for i in rows])
+        if self._wind_batch is None and all(w is not None for w in self.winds):
+            self._wind_batch = WindBatch(self.winds)  # (each row's clock its own: t per row)
+        if self._wind_batch is not None:
+            self._wind_batch.sample(Ea, Xa, t, rows)
+        else:
+            sample_wind(Ea, Xa, t, [self.winds[i] for i in rows])
         self.E[rows], self.over[rows] = Ea, over
 
     def _spot(self, rows):

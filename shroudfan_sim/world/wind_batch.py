@@ -292,7 +292,7 @@ def _gusts(t, gust, amp, n_g, wv):
 @njit
 def _velocity_rows(
     rows,
-    t,
+    ts,
     P,
     Cb,
     V,
@@ -312,9 +312,10 @@ def _velocity_rows(
     taylor,
     res,
 ):
-    """Wind.velocity(t, P[j], Cb[j] @ V[j]) of the vehicles rows[j] into res[j]."""
+    """Wind.velocity(ts[j], P[j], Cb[j] @ V[j]) of the vehicles rows[j] into res[j]."""
     for j in range(rows.size):
         i = rows[j]
+        t = ts[j]
         cn, st = const[i], state[i]
         p = P[j]
         v0, v1, v2 = (
@@ -455,23 +456,37 @@ class WindBatch:
         self.amp = np.zeros((n, g, 3))
         self.n_gust = np.zeros(n, dtype=np.int64)
         for i, w in enumerate(self.winds):
-            if not self.kernel[i]:
+            if self.kernel[i]:
+                self._load(i, w)
+
+    def set_row(self, i, wind):
+        """Vehicle i's wind replaced by ``wind`` (a new episode of a sub-environment: rl/),
+        from that wind's present state; a wind the kernel does not cover, or with more gusts
+        than the batch has room for, is sampled by its own ``velocity`` call."""
+        self.winds[i] = wind
+        self.kernel[i] = compiled(wind) and len(wind.gusts) <= self.gust.shape[1]
+        self.state[i], self.dcache[i], self.trans[i] = 0.0, np.nan, 0.0
+        self.ptr[i], self.fill[i], self.rngs[i] = 0, 0, [None, None]
+        self.t_last[i], self.gust[i], self.amp[i], self.n_gust[i] = np.nan, 0.0, 0.0, 0
+        if self.kernel[i]:
+            self._load(i, wind)
+
+    def _load(self, i, w):
+        self.const[i], self.axes[i], self.Rt[i] = _constants(w)
+        for k, turb in enumerate((w.turb, w.wake_turb)):
+            if turb is None:
                 continue
-            self.const[i], self.axes[i], self.Rt[i] = _constants(w)
-            for k, turb in enumerate((w.turb, w.wake_turb)):
-                if turb is None:
-                    continue
-                st, rng, left = _dryden_state(turb)
-                self.state[i, 5 * k : 5 * k + 5] = st
-                self.rngs[i][k] = rng
-                self.buf[i, k, : len(left)] = left
-                self.fill[i, k] = len(left)
-            if w.t_last is not None:
-                self.t_last[i] = w.t_last
-            for j, gu in enumerate(w.gusts):
-                self.gust[i, j] = (gu.start, gu.duration, 0.0 if gu.shape == "full" else 1.0)
-                self.amp[i, j] = gu.amplitude
-            self.n_gust[i] = len(w.gusts)
+            st, rng, left = _dryden_state(turb)
+            self.state[i, 5 * k : 5 * k + 5] = st
+            self.rngs[i][k] = rng
+            self.buf[i, k, : len(left)] = left
+            self.fill[i, k] = len(left)
+        if w.t_last is not None:
+            self.t_last[i] = w.t_last
+        for j, gu in enumerate(w.gusts):
+            self.gust[i, j] = (gu.start, gu.duration, 0.0 if gu.shape == "full" else 1.0)
+            self.amp[i, j] = gu.amplitude
+        self.n_gust[i] = len(w.gusts)
 
     def _refill(self, rows):
         """At least STEP_NORMALS normals ahead in the buffers of these vehicles."""
@@ -488,13 +503,15 @@ class WindBatch:
             self.ptr[i, k], self.fill[i, k] = 0, BLOCK
 
     def velocity(self, t, rows, position_ned, velocity_body, C_body):
-        """(len(rows), 3) wind (NED) at time t of the vehicles ``rows`` at their positions,
-        with inertial velocities C_body @ velocity_body (Wind.velocity of each)."""
+        """(len(rows), 3) wind (NED) at time t (one, or one per vehicle: rl/'s sub-environments
+        keep their own clocks) of the vehicles ``rows`` at their positions, with inertial
+        velocities C_body @ velocity_body (Wind.velocity of each)."""
         rows = np.asarray(rows, dtype=np.int64)
-        t = float(t)
+        ts = np.ascontiguousarray(np.broadcast_to(np.asarray(t, dtype=float), rows.shape))
         tl = self.t_last[rows]
-        if np.any(t < tl - 1e-12):
-            raise ValueError(f"wind time went backwards ({t} < {np.nanmax(tl)}); call reset()")
+        if np.any(ts < tl - 1e-12):
+            j = int(np.argmax(ts < tl - 1e-12))
+            raise ValueError(f"wind time went backwards ({ts[j]} < {tl[j]}); call reset()")
         out = np.empty((rows.size, 3))
         k = self.kernel[rows]
         if np.any(k):
@@ -503,7 +520,7 @@ class WindBatch:
             got = np.empty((r.size, 3))
             _velocity_rows(
                 r,
-                t,
+                ts[k],
                 np.ascontiguousarray(position_ned[k]),
                 np.ascontiguousarray(C_body[k]),
                 np.ascontiguousarray(velocity_body[k]),
@@ -526,7 +543,7 @@ class WindBatch:
             out[k] = got
         for j in np.flatnonzero(~k):
             w = self.winds[rows[j]]
-            out[j] = w.velocity(t, position_ned[j], C_body[j] @ velocity_body[j])
+            out[j] = w.velocity(float(ts[j]), position_ned[j], C_body[j] @ velocity_body[j])
         return out
 
     def sample(self, E, X, t, rows):
