@@ -206,7 +206,10 @@ def test_driver_acts_at_a_sim_time_whatever_its_wall_delay():
     port = _free_udp_port()
     rng = random.Random(7)
     seen = []
-    with BridgeThread(b, port), _Peer(port) as peer:
+    with BridgeThread(b, port), _Peer(port, resend=0.25) as peer:
+        # the first hold comes after the first SimCore is built: 0.5 s here, but 30 s in a
+        # suite run while the other worker compiled (flight.FIRST_STATE_TIMEOUT's reason)
+        assert b.gate.wait_held(600.0), "the bridge did not hold"
         for target in (0.5, 1.0, 1.25):
             while True:
                 assert b.gate.wait_held(30.0), "the bridge did not hold"
@@ -216,7 +219,7 @@ def test_driver_acts_at_a_sim_time_whatever_its_wall_delay():
                 b.gate.release()
             seen.append(round(b.core.t, 9))
         # a hold longer than the peer's resend period: its copies queue and are superseded
-        time.sleep(0.35)
+        time.sleep(0.8)
         resent = peer.resent
         b.gate.release()
         assert b.gate.wait_held(30.0)
