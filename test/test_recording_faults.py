@@ -314,3 +314,45 @@ def test_recordings_carry_every_topic_and_the_inputs(tmp_path):
     got_sim = assert_agrees(sim_bag)
     assert sim_pubs | {"/controls"} <= set(got_sim), (sim_pubs | {"/controls"}) - set(got_sim)
     assert len(got_sim["/controls"]) > 100
+
+
+def test_a_topic_named_before_its_publisher_is_heard_with_the_publishers_qos():
+    """Found by a suite run: `record --topics all` beside the main job recorded no /tf_static.
+    Its name was in the graph (a subscriber's) before its latched publisher was, so record
+    subscribed volatile and best effort and never heard the one message.  Now a name without a
+    publisher waits; once the publisher is seen, the subscription takes its QoS (transient
+    local) and the latched message comes."""
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import String
+
+    from shroudfan_sim.nodes import record
+
+    dom = domain_id(746)
+    early, pub_side, rec = Listener(dom, "early_sub"), Listener(dom, "latched_pub"), None
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    written = []
+
+    class Writes:  # what the bag writer is handed (the writer itself: the tests above)
+        def write_raw(self, topic, msgtype, data, stamp):
+            written.append(topic)
+
+    try:
+        early.node.create_subscription(String, "/latched", lambda m: None, latched)
+        rec = Listener(dom, "recorder")
+        topics = record._Topics(rec.node, Writes(), "", "all", log=lambda text: None)
+        assert rec.spin_until(
+            lambda: "/latched" in dict(rec.node.get_topic_names_and_types()), 30
+        )
+        topics.discover()
+        assert "/latched" not in topics.subs  # no publisher yet: no subscription
+        p = pub_side.node.create_publisher(String, "/latched", latched)
+        p.publish(String(data="the one message"))
+        assert rec.spin_until(
+            lambda: rec.node.count_publishers("/latched") > 0 and bool(topics.discover() or 1)
+            and "/latched" in topics.subs and "/latched" in written, 30
+        ), (sorted(topics.subs), written)
+    finally:
+        for side in (early, pub_side, rec):
+            if side is not None:
+                side.close()

@@ -91,7 +91,13 @@ class _Topics:
                 self.skipped.add(name)
                 self.log(f"record: {name} is not recorded (type {msgtype} is not known here)")
                 continue
-            qos = subscription_qos(self.node.get_publishers_info_by_topic(name))
+            infos = self.node.get_publishers_info_by_topic(name)
+            if not infos:
+                # the name is known (a subscriber's, or a publisher's not yet matched in
+                # full): subscribe once its publishers are seen, with their QoS -- else a
+                # latched topic (/tf_static) is subscribed volatile and its message missed
+                continue
+            qos = subscription_qos(infos)
 
             def cb(data, topic=name, msgtype=msgtype):
                 self.bag.write_raw(topic, msgtype, data, time.time_ns())
