@@ -169,7 +169,6 @@ def deck_landing(sea_state=3, seed=0, instance=0, speedup=10.0, parm_path=None, 
     times = {}
     with session as s:
         ms = s.mission
-        ms.wait(lambda: s.bridge.core is not None, 60.0, "the first servo packet")
         home_ned = s.bridge.home.copy()
         say(f"SITL connected; the vehicle rides the deck in sea state {sea_state}; arming")
         core = s.bridge.core

@@ -302,7 +302,6 @@ def circuit(plan=Plan(), instance=0, speedup=10.0, parm_path=None, binary=None, 
     vehicle = vehicle if vehicle is not None else Vehicle()
     with Session(flat_ground_core(vehicle), parm_path, instance, speedup, binary, rate) as s:
         ms = s.mission
-        ms.wait(lambda: s.bridge.core is not None, 60.0, "the first servo packet")
         start = s.position()
         say(f"SITL connected; arming (sim t {s.t():.1f} s)")
         climb = lambda: start[2] - s.position()[2]  # noqa: E731 - c.g. rise (m)
