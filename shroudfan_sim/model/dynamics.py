@@ -382,6 +382,33 @@ def step_batch(X, U, E, P, dt, nsteps, OUT):
             _rk4(X[i], U[i], E[i], P, dt, OUT[i], work, T)
 
 
+@njit
+def step_sampled(X, U, E, P, dt, sub, nsteps, OUT, at, n_at, XS, OS, HS):
+    """step_batch of row 0 for ``nsteps`` steps of ``sub`` RK4 steps of ``dt`` each, with a
+    sensor sample after each step number at[j], j < n_at (ascending, 1..nsteps): XS[j] the
+    state, OS[j] its loads (``derivs``, as SimCore's sample evaluates them), HS[j] the
+    state_check figures there (finite 1/0, speed, rate); HS[n_at] those of the end.  The
+    steps are step_batch's (the hints ride in OUT: where a call is cut leaves the result
+    unchanged)."""
+    work = np.zeros((7, NWORK))
+    T = element_table(P)
+    xd = np.empty(NSTATE)
+    x, u, e, out = X[0], U[0], E[0], OUT[0]
+    j = 0
+    for s in range(1, nsteps + 1):
+        for _ in range(sub):
+            _rk4(x, u, e, P, dt, out, work, T)
+        if j < n_at and at[j] == s:
+            ok, sp, rt = state_check(x, out)
+            HS[j, 0], HS[j, 1], HS[j, 2] = 1.0 if ok else 0.0, sp, rt
+            for i in range(NSTATE):
+                XS[j, i] = x[i]
+            derivs(x, u, e, P, OS[j], xd)
+            j += 1
+    ok, sp, rt = state_check(x, out)
+    HS[n_at, 0], HS[n_at, 1], HS[n_at, 2] = 1.0 if ok else 0.0, sp, rt
+
+
 @njit_parallel
 def step_batch_parallel(X, U, E, P, dt, nsteps, OUT):
     """step_batch with the vehicles spread over the cores (same kernels, same results)."""

@@ -366,14 +366,22 @@ class DeckTracker:
         self._set_row(g, self.t)
 
     # -- between poses -----------------------------------------------------------------
+    def acts_at(self, t):
+        """Whether ``schedule(t)`` changes the deck rates (the held rates' decay is due)."""
+        return self._rates is not None and t - self._due >= 0.0
+
+    def steps_until(self, t):
+        """Before the decay is due: the steps from t up to it (None: no rates held)."""
+        if self._rates is None:
+            return None
+        return max(1, int(math.ceil(-(t - self._due) / self.dt - 1e-9)))
+
     def schedule(self, t):
         """Set the deck rates for the next piece of integration from sim time t; returns the
         most steps the piece may take (None: no limit)."""
-        if self._rates is None:
-            return None
+        if not self.acts_at(t):
+            return self.steps_until(t)
         age = t - self._due
-        if age < 0.0:
-            return max(1, int(math.ceil(-age / self.dt - 1e-9)))
         if age >= DECK_STALE_DECAY:
             s = 0.0
         else:

@@ -147,12 +147,22 @@ class Engine:
     def actuate(self, U, U_cmd):
         """One step of the actuators, in place: toward the command at the rate limits, then
         clamped to the control limits.  Returns True if any moved."""
-        if U.tobytes() == U_cmd.tobytes():  # the command is reached (cheaper than array_equal)
+        new = self._toward(U, U_cmd)
+        if new is None:
             return False
-        new = np.clip(U + np.clip(U_cmd - U, self.du_lo, self.du_hi), self.u_lo, self.u_hi)
-        moved = new.tobytes() != U.tobytes()
         U[...] = new
-        return moved
+        return True
+
+    def moves(self, U, U_cmd):
+        """Whether ``actuate`` would move the actuators (they stay as they are)."""
+        return self._toward(U, U_cmd) is not None
+
+    def _toward(self, U, U_cmd):
+        """The actuators one step on (None: they stay, bit for bit)."""
+        if U.tobytes() == U_cmd.tobytes():  # the command is reached (cheaper than array_equal)
+            return None
+        new = np.clip(U + np.clip(U_cmd - U, self.du_lo, self.du_hi), self.u_lo, self.u_hi)
+        return None if new.tobytes() == U.tobytes() else new
 
     def step(self, X, U, U_cmd, E, OUT, k=1):
         """Advance the rows: one step while the actuators move toward U_cmd, else k steps in
@@ -166,6 +176,14 @@ class Engine:
         cost per Python call): (steps taken, finite, speed m/s, body rate rad/s)."""
         n, X_good = self._advance(X, U, U_cmd, E, OUT, k)
         return (n, *self._check_one(X, OUT, X_good))
+
+    def step_sampled(self, X, U, E, OUT, k, at, n_at, XS, OS, HS):
+        """k steps of row 0 whose actuators stay (``moves`` False), with a sensor sample after
+        each step number at[j], j < n_at (dynamics.step_sampled: XS, OS, HS; HS[n_at] the
+        end's figures).  The state is left as the steps make it, finite or not."""
+        m = self.substeps
+        dynamics.step_sampled(X, U, E, self.P, self.dt / m if m > 1 else self.dt, m, int(k),
+                              OUT, at, n_at, XS, OS, HS)
 
     def _advance(self, X, U, U_cmd, E, OUT, k):
         n = 1 if self.actuate(U, U_cmd) else int(k)

@@ -47,6 +47,21 @@ def imu(X, out, mass, par, z, bias, f, w):
 
 
 @njit
+def imu_series(X, out, mass, par0, k_a, k_g, ts, t_prev, first, period, z, bias, f, w):
+    """Consecutive IMU samples of one vehicle at the times ts, each the ``imu`` kernel in
+    turn with the random-walk steps of its dt (the time since the one before: t_prev before
+    the first; one period when ``first``), the bias carried on: X (k, 13) the states, out
+    (k, NOUT) the loads at them, mass (1,), par0 the sensor's (sigma_a, sigma_g, walk, ., .),
+    k_a, k_g the walks' densities, z (k, 12) the draws, bias (1, 6) in place, f and w (k, 1,
+    3) out."""
+    par = par0.copy()
+    for j in range(X.shape[0]):
+        dt = period if (first and j == 0) else ts[j] - (t_prev if j == 0 else ts[j - 1])
+        par[3], par[4] = k_a * math.sqrt(dt), k_g * math.sqrt(dt)
+        imu(X[j : j + 1], out[j : j + 1], mass, par, z[j : j + 1], bias, f[j], w[j])
+
+
+@njit
 def _dcm_column(q, k):
     """Column k of the body -> NED matrix of quaternion q (w first; frames.quat_to_dcm)."""
     w, x, y, z = q[0], q[1], q[2], q[3]

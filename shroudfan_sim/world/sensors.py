@@ -378,10 +378,24 @@ class Sensor:
         """Take a measurement from these inputs if t has reached the next sample time."""
         if not self.enabled or t < self._k * self.period - T_EPS:
             return
+        dt = self._tick(t)
+        self._queue.append((t + self.latency, (t,) + tuple(self._measure(t, dt, *inputs))))
+
+    def _tick(self, t):
+        """A sample at t: the time since the previous one (the first: one period), the next
+        sample time moved on."""
         dt = self.period if self._last is None else t - self._last
         self._last = t
-        self._k = int(math.floor((t + T_EPS) / self.period)) + 1
-        self._queue.append((t + self.latency, (t,) + tuple(self._measure(t, dt, *inputs))))
+        self._k = self._k_after(t)
+        return dt
+
+    def _k_after(self, t):
+        """The grid index of the next sample time once a sample is taken at t."""
+        return int(math.floor((t + T_EPS) / self.period)) + 1
+
+    def after(self, t):
+        """The next sample time once a sample is taken at t (``_tick``'s, without taking it)."""
+        return self._k_after(t) * self.period
 
     def pop(self, t):
         """The measurements delivered by t, oldest first: [(stamp, arrays...), ...]."""
@@ -439,6 +453,24 @@ class Imu(Sensor):
         if isinstance(mass, float):
             self._mass = (mass, m)
         return m
+
+    def sample_series(self, ts, X, out, mass):
+        """Consecutive samples of one vehicle at the times ``ts`` (each a time ``sample``
+        would take, in order) from its states X (k, 13) and loads out (k, NOUT) there: the
+        measurements, draws and bias walk of ``sample`` called at each in turn, in one
+        compiled call (sim.simcore takes the samples inside its integration call)."""
+        k = len(ts)
+        if self.n != 1 or len(X) != k or len(out) != k:
+            raise ValueError("sample_series: one vehicle, a state and loads row per time")
+        first, t_prev = self._last is None, self._last or 0.0  # (the dt of _tick)
+        self._last = ts[-1]
+        self._k = self._k_after(ts[-1])
+        z = self.noise.take(12 * k).reshape(k, 12)
+        f, w = np.empty((2, k, 1, 3))
+        kern.imu_series(X, out, self._mass_rows(mass), self._par, self.accel_rw, self.gyro_rw,
+                        np.array(ts), t_prev, first, self.period, z, self.bias, f, w)
+        lat = self.latency
+        self._queue.extend([(t + lat, (t, f[j], w[j])) for j, t in enumerate(ts)])
 
     def _measure(self, t, dt, X, out, mass):
         m = self._mass_rows(mass)
