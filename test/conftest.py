@@ -1,10 +1,12 @@
 import inspect
 import os
 import sys
+import sysconfig
 
 import pytest
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+ROOT = os.path.abspath(os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+sys.path.insert(0, ROOT)
 
 from shroudfan_sim.model import params as prm  # noqa: E402
 from shroudfan_sim.model.vehicle import Vehicle  # noqa: E402
@@ -22,6 +24,22 @@ def _source(obj):
         return inspect.getsource(obj)
     except (OSError, TypeError):
         return ""
+
+
+def pytest_configure(config):
+    """The suite runs the source tree's shroudfan_sim (sys.path above), `make setup` warmed the
+    copy pip installed (`shroudfan-sim warm`), and numba keys its cache by the source file's
+    directory: each worker's first SimCore compiled its kernels again (~30 s, the first tests
+    of test_ardupilot.py in every CI run).  The tree takes the installed copy's entries it has
+    none of (scenarios.warmup.seed_cache), once, before pytest-xdist starts its workers."""
+    if hasattr(config, "workerinput"):  # an xdist worker: the controller did it
+        return
+    from shroudfan_sim.scenarios import warmup
+
+    installed = os.path.join(sysconfig.get_path("purelib"), "shroudfan_sim")
+    tree = os.path.join(ROOT, "shroudfan_sim")
+    if os.path.isdir(installed) and not os.path.samefile(installed, tree):
+        warmup.seed_cache(installed, tree)
 
 
 def pytest_collection_modifyitems(config, items):

@@ -207,8 +207,9 @@ def test_driver_acts_at_a_sim_time_whatever_its_wall_delay():
     rng = random.Random(7)
     seen = []
     with BridgeThread(b, port), _Peer(port, resend=0.25) as peer:
-        # the first hold comes after the first SimCore is built: 0.5 s here, but 30 s in a
-        # suite run while the other worker compiled (flight.FIRST_STATE_TIMEOUT's reason)
+        # the first hold comes after the first SimCore is built: 0.5 s here, a first run's
+        # compiling longer (flight.FIRST_STATE_TIMEOUT's reason; the suite's workers took 30 s
+        # when they missed the kernels `make setup` warmed for the pip install: conftest.py)
         assert b.gate.wait_held(600.0), "the bridge did not hold"
         for target in (0.5, 1.0, 1.25):
             while True:

@@ -6,7 +6,9 @@ not make would be compiled by the node when it first steps: sim time held at 0 f
 a fresh machine.
 
 The check runs in a fresh interpreter (this file run as a script): kernels compiled by other
-tests in the same session could otherwise hide a gap."""
+tests in the same session could otherwise hide a gap.  The warmed entries serve the copy of
+the package the warm-up ran from; warmup.seed_cache gives them to another copy (the source
+tree the suite runs, beside the pip install `make setup` warmed: test/conftest.py)."""
 
 import contextlib
 import importlib
@@ -16,6 +18,7 @@ import json
 import math
 import os
 import pkgutil
+import shutil
 import subprocess
 import sys
 from types import SimpleNamespace as NS
@@ -276,6 +279,52 @@ def test_the_check_sees_what_a_warmup_left_out():
     got = _run_check(*(name for name, _ in warmup.parts()))
     assert any("step_batch" in k for k in got["gained"]), got
     assert any("evaluate_euler_batch" in k for k in got["gained"]), got
+
+
+_FIRST_CALL = (
+    "import json; from shroudfan_sim.model import atmosphere as a; a.isa(100.0); "
+    "s = a.isa.stats; print(json.dumps([sum(s.cache_hits.values()), "
+    "sum(s.cache_misses.values())]))"
+)
+
+
+def _first_call(copy, cache):
+    """(cache hits, cache misses) of a kernel's first call (atmosphere.isa) in a fresh
+    interpreter running the shroudfan_sim of the directory ``copy``, numba's cache in ``cache``."""
+    env = dict(os.environ, PYTHONPATH=str(copy), NUMBA_CACHE_DIR=str(cache))
+    env.pop("SHROUDFAN_NO_JIT", None)
+    r = subprocess.run(
+        [sys.executable, "-c", _FIRST_CALL],
+        cwd=str(cache), env=env, capture_output=True, text=True, timeout=300,
+    )
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    return tuple(json.loads(r.stdout.strip().splitlines()[-1]))
+
+
+def test_the_source_tree_takes_the_kernels_warmed_for_the_installed_copy(tmp_path):
+    """numba keys its cache by the directory of the source file: the suite (the source tree)
+    did not find what `make setup` warmed for the pip install and compiled it again in each
+    worker's first SimCore (the first bridge tests of test_ardupilot.py: 31 s each in the CI
+    runs, 0.5 s alone).  warmup.seed_cache (test/conftest.py, before the workers start) gives
+    the tree the installed copy's entries, and its first call loads them."""
+    _numba()
+    from shroudfan_sim.scenarios import warmup
+
+    site = tmp_path / "site"  # the pip install's copy of the same files
+    shutil.copytree(
+        os.path.join(ROOT, "shroudfan_sim"), site / "shroudfan_sim",
+        ignore=shutil.ignore_patterns("__pycache__"),
+    )
+    warmed = tmp_path / "warmed"
+    warmed.mkdir()
+    assert _first_call(site, warmed) == (0, 1)  # compiled for the installed copy
+    seeded = tmp_path / "seeded"
+    shutil.copytree(warmed, seeded)
+    assert _first_call(ROOT, warmed) == (0, 1)  # the tree: not found, compiled again
+    tree = os.path.join(ROOT, "shroudfan_sim")
+    assert warmup.seed_cache(site / "shroudfan_sim", tree, str(seeded)) == 1
+    assert _first_call(ROOT, seeded) == (1, 0)  # the tree: loaded
+    assert warmup.seed_cache(site / "shroudfan_sim", tree, str(seeded)) == 0  # (had it)
 
 
 def test_the_warm_command_says_what_it_compiled():

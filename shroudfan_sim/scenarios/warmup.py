@@ -8,11 +8,18 @@ would otherwise compile its kernels when it first steps (a minute or more), hold
 Each part builds what a node builds from the same defaults (config/sim.yaml, config/landing.yaml,
 the landing case of `make land`) and runs it for a handful of steps: a kernel's signature is the
 types of its arguments, so the same construction and the same calls give the same signatures.
-test/test_warmup.py checks that the nodes' own code paths find nothing left to compile."""
+test/test_warmup.py checks that the nodes' own code paths find nothing left to compile.
+
+numba keys its cache by the directory of each kernel's source file: what the warm-up compiles
+serves the copy of the package it ran from.  ``seed_cache`` gives another copy of the same files
+(the source tree beside the pip install that `make setup` warmed) the warmed copy's entries."""
 
 from __future__ import annotations
 
+import glob
 import math
+import os
+import shutil
 import sys
 import time
 from dataclasses import dataclass, field
@@ -348,3 +355,52 @@ def warm(out=None, skip=()) -> list:
         if out is not None:
             out(part)
     return done
+
+
+def seed_cache(warmed, other, cache_dir=None) -> int:
+    """Give the copy ``other`` of the package (its shroudfan_sim directory) the numba cache
+    entries of the copy ``warmed`` it has none of: numba keys its on-disk cache by the directory
+    of each kernel's source file, so a second copy of the same files would compile every kernel
+    again (the test suite imports the source tree, `make setup` warms the pip install).  An
+    entry serves only the same source (numba checks it against a hash of the file): a copied
+    entry of a file that differs is compiled again, as without it.  ``cache_dir``: numba's
+    (model.jit's) by default.  Returns the number of kernels whose entries were copied (0
+    without numba)."""
+    try:
+        import numba
+        from numba.core.caching import _CacheLocator
+    except ImportError:
+        return 0
+    from ..model import jit
+
+    if not jit.ENABLED:
+        return 0
+    cache_dir = cache_dir or numba.config.CACHE_DIR
+
+    def cache_of(package, rel):
+        path = os.path.join(os.path.abspath(package), rel, "x.py")
+        return os.path.join(cache_dir, _CacheLocator.get_suitable_cache_subpath(path))
+
+    copied = 0
+    for here, _, files in os.walk(other):
+        if "__pycache__" in here or not any(f.endswith(".py") for f in files):
+            continue
+        rel = os.path.relpath(here, other)
+        src, dst = cache_of(warmed, rel), cache_of(other, rel)
+        for index in sorted(glob.glob(os.path.join(glob.escape(src), "*.nbi"))):
+            name = os.path.basename(index)
+            if os.path.exists(os.path.join(dst, name)):
+                continue  # (fresh or stale: numba's to judge)
+            os.makedirs(dst, exist_ok=True)
+            data = glob.glob(os.path.join(glob.escape(src), glob.escape(name[:-4]) + ".*.nbc"))
+            for f in [*data, index]:  # the index last: it names data files already there
+                _copy_atomic(f, os.path.join(dst, os.path.basename(f)))
+            copied += 1
+    return copied
+
+
+def _copy_atomic(src, dst):
+    """Copy a file so that a process reading ``dst`` meanwhile sees it whole or not at all."""
+    tmp = f"{dst}.{os.getpid()}.tmp"
+    shutil.copy2(src, tmp)
+    os.replace(tmp, dst)
