@@ -1,9 +1,10 @@
 """The warm-up (scenarios.warmup, `shroudfan-sim warm`, what `make setup` runs) leaves the nodes
 nothing to compile: after it, the code paths sim_node, trim_node, autopilot_node, ship_node and
-the landing referee run (their own functions, fed messages as the topics carry them) add no
-signature to any compiled kernel.  A kernel the nodes call with a signature the warm-up does
-not make would be compiled by the node when it first steps: sim time held at 0 for a minute on
-a fresh machine.
+the landing referee run (their own functions, fed messages as the topics carry them), the
+ArduPilot bridge's and the rl tasks' (a batch of 64: its rows over the cores) add no signature
+to any compiled kernel.  A kernel the nodes call with a signature the warm-up does not make
+would be compiled by the node when it first steps: sim time held at 0 for a minute on a fresh
+machine.
 
 The check runs in a fresh interpreter (this file run as a script): kernels compiled by other
 tests in the same session could otherwise hide a gap.  The warmed entries serve the copy of
@@ -215,8 +216,45 @@ def deck_landing_paths(veh):
     ref.history()
 
 
+def ardupilot_bridge_paths(veh):
+    """The ArduPilot bridge (`shroudfan-sim ardupilot fly` and `ardupilot deck`, ardupilot_node)
+    at the parameter file's rate: its flight from flat ground and on the moving deck, a tenth
+    of a second of servo packets each."""
+    from shroudfan_sim.ardupilot import bridge as br
+    from shroudfan_sim.ardupilot.deck import DeckFlight
+    from shroudfan_sim.ardupilot.flight import flat_ground_core
+    from shroudfan_sim.ardupilot.mixing import ControlMap
+    from shroudfan_sim.ardupilot.parm import read_parm
+
+    parm = read_parm()
+    rate = int(parm.get("SIM_RATE_HZ", br.DEFAULT_RATE))
+    idle = ControlMap(parm, veh.params.control_limits).pwm(0.0, 0.0, 0.08, 0.0)
+    deck = DeckFlight(veh, duration=5.0)
+    for make, on_frame in ((flat_ground_core(veh), None), (deck.make_core, deck.on_frame)):
+        b = br.Bridge(make, parm=parm, rate=rate, on_frame=on_frame, log=None)
+        for k in range(rate // 10):
+            b.answer(br.encode(rate, k, idle))
+
+
+def rl_paths(veh):
+    """The rl tasks (rl/tasks.py: hover and deck landing) of one sub-environment and of 64, where
+    the batch's rows go over the cores (rl/flight.py), reset and stepped."""
+    from shroudfan_sim.rl import tasks
+
+    for n in (1, 64):
+        for task in (tasks.HoverFlight, tasks.LandingFlight):
+            flight = task(n, vehicle=veh)
+            rows = np.arange(n)
+            for i in rows:
+                flight.seed_row(int(i), seed=int(i))
+            flight.reset_rows(rows)
+            for _ in range(3):
+                flight.step_rows(rows, np.zeros((n, 4)))
+
+
 def exercise():
-    """The nodes' code paths for a few steps each (what `make run` and `make land` run)."""
+    """The nodes' code paths for a few steps each (what `make run` and `make land` run), the
+    ArduPilot bridge's and the rl tasks'."""
     from shroudfan_sim.nodes.common import load_vehicle
     from shroudfan_sim.model.slots import OUT
 
@@ -228,6 +266,8 @@ def exercise():
     core, _ = sim_node_core({"wind.speed": 8.0, "wind.turbulence": "dryden"})
     fly_sim_node(core, 6)
     deck_landing_paths(veh)
+    ardupilot_bridge_paths(veh)
+    rl_paths(veh)
 
 
 def check(skip=()):

@@ -8,7 +8,9 @@ would otherwise compile its kernels when it first steps (a minute or more), hold
 Each part builds what a node builds from the same defaults (config/sim.yaml, config/landing.yaml,
 the landing case of `make land`) and runs it for a handful of steps: a kernel's signature is the
 types of its arguments, so the same construction and the same calls give the same signatures.
-test/test_warmup.py checks that the nodes' own code paths find nothing left to compile.
+The rl package's batch has a part of its own (its rows over the cores from 64 sub-environments:
+dynamics.step_batch_parallel, which no node runs).  test/test_warmup.py checks that the nodes'
+own code paths, the ArduPilot bridge's and the rl tasks' find nothing left to compile.
 
 numba keys its cache by the directory of each kernel's source file: what the warm-up compiles
 serves the copy of the package it ran from.  ``seed_cache`` gives another copy of the same files
@@ -297,6 +299,21 @@ def _demo():
     demo.fly(duration=0.05, real_time_factor=0.0, out=lambda _text: None)
 
 
+def _rl_batch(veh):
+    """The rl package's batch (rl/tasks.py) with its rows spread over the cores, as it runs from
+    64 sub-environments (rl/flight.py; dynamics.step_batch_parallel): a hover task of two rows,
+    reset and stepped (a kernel's signature is the arrays' types, not their length)."""
+    from ..rl import tasks
+
+    flight = tasks.HoverFlight(2, vehicle=veh, parallel=True)
+    rows = np.arange(flight.n)
+    for i in rows:
+        flight.seed_row(int(i), seed=int(i))
+    flight.reset_rows(rows)
+    for _ in range(STEPS):
+        flight.step_rows(rows, np.zeros((flight.n, 4)))
+
+
 def parts():
     """[(name, function of no argument)]: the warm-up's parts, in order (each runs alone too:
     what a deck part needs is made when first needed)."""
@@ -332,6 +349,8 @@ def parts():
         ("deck-landing autopilot and referee", deck_autopilot),
         ("landing (model only)", lambda: _landing(veh)),
         ("demo", _demo),
+        ("rl batch, rows over the cores (rl/tasks.py from 64 sub-environments)",
+         lambda: _rl_batch(veh)),
     ]
 
 
