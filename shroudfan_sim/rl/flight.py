@@ -3,7 +3,8 @@ sim.engine's batch step, each row a sub-environment with its own clock, its own 
 wind, sensors: the task's, rl/tasks.py) drawn from its own numpy Generator, reset on its own
 (autoreset) without touching its neighbours.  One control step of every live row is one
 vectorised engine call per integration step; what stays per row is what the world models
-are per vehicle (world.wind's ``velocity``, world.sensors' suites).
+are per vehicle (world.wind's ``velocity``; world.sensor_rows keeps the sensors of all rows,
+each on its row's clock).
 
 Actions: the four controls u = (delta_A, delta_B, delta_C, delta_P) normalised to [-1, 1]
 about the row's trim u0 with the vehicle's limits [lo, hi] (config/vehicle.yaml
@@ -22,8 +23,6 @@ Pure model code: no ROS here.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from gymnasium.utils import seeding
 
@@ -33,6 +32,7 @@ from ..model.slots import OUT, STATE
 from ..model.vehicle import Vehicle
 from ..sim.engine import Engine
 from ..world import sensors as sensmod
+from ..world.sensor_rows import SensorRows
 
 # the observation vectors, (name, size, low, high) in order; each value is clipped to its
 # bounds (beyond them the vehicle is lost: engine.ABSURD_SPEED_FACTOR / ABSURD_RATE_FACTOR)
@@ -55,6 +55,8 @@ STATE_OBS = (
     ("previous_action", 4, -1.0, 1.0),
 )
 OBSERVE = {"sensors": SENSOR_OBS, "state": STATE_OBS}
+# each sensor's slots of the held measurements (SENSOR_OBS; range and fix are converted)
+_HELD = (("imu", 0, 6), ("range", 6, 8), ("fix", 8, 11), ("deck_relative", 11, 18))
 
 
 def obs_bounds(observe):
@@ -139,7 +141,11 @@ class BatchFlight:
         self.prev_action = np.zeros((n, 4))
         self.held = np.zeros((n, self.obs_n))  # the latest measurements (sensors)
         self.stamp = np.full((n, len(sensmod.SENSOR_NAMES)), np.nan)  # their sample times
-        self.suites = [None] * n
+        # every row's sensors, each on its row's clock (world.sensor_rows)
+        self.sensors = (
+            None if self.sensor_values is None
+            else SensorRows(self.sensor_values, n, self.mass, self.control_period)
+        )
         self.rngs = [None] * n
         self.seeds = [None] * n
         self.spot_pos = np.zeros((n, 3))  # the deck spot (or hover point) at the row's time
@@ -189,52 +195,43 @@ class BatchFlight:
         return self.observation(rows), reward, terminated, truncated, infos
 
     # ------------------------------------------------------------------------------------
-    def new_sensors(self, seed, noise=None):
-        """A sensor suite of one vehicle (world.sensors.SensorSuite, config/sensors.yaml)
-        with its own seed; None when the observation is the true state."""
-        if self.sensor_values is None:
-            return None
-        scale = self.sensor_noise if noise is None else noise
-        return sensmod.SensorSuite(
-            self.sensor_values, n=1, seed=int(seed), noise=np.array([float(scale)]),
-            mass=self.mass,
-        )
+    def reset_sensors(self, i, seed, noise=None):
+        """Row i's sensors from t = 0 with their own seed (each as a one-vehicle
+        world.sensors.SensorSuite of that seed and noise scale); nothing when the
+        observation is the true state."""
+        if self.sensors is not None:
+            self.sensors.reset_row(i, int(seed), self.sensor_noise if noise is None else noise)
 
     def _sense(self, rows, t, first=False):
         """Every row's sensors sampled at its time t (their latest deliveries held); at the
         start (``first``) their first samples, of the start state (a steady trim), are
         delivered at once: the observation of a reset is not empty."""
-        if self.sensor_values is None:
+        if self.sensors is None:
             return
         late = max(float(self.sensor_values[f"{k}.latency"]) for k in sensmod.SENSOR_NAMES)
-        X, OUT, E = self.X, self.OUT, self.E
-        H = self.held
-        for j, i in enumerate(rows):
-            s = self.suites[i]
-            if s.next_time <= t[j] + sensmod.T_EPS:
-                sl = slice(i, i + 1)
-                s.sample(t[j], X[sl], OUT[sl], E[sl], self.spot_pos[sl], self.spot_quat[sl])
-            got = s.pop(t[j] + late if first else t[j])
-            m = got.get("imu")
-            if m:
-                self.stamp[i, 0] = m[-1][0]
-                H[i, 0:3], H[i, 3:6] = m[-1][1][0], m[-1][2][0]
-            m = got.get("range")
-            if m:
-                self.stamp[i, 1] = m[-1][0]
-                r = float(m[-1][1][0])
-                ok = math.isfinite(r)
-                H[i, 6] = r if ok else (s["range"].range_max if r > 0 else 0.0)
-                H[i, 7] = 1.0 if ok else 0.0
-            m = got.get("fix")
-            if m:
-                self.stamp[i, 2] = m[-1][0]
-                _, lat, lon, alt, _ = m[-1]
-                H[i, 8:11] = sensmod.geodetic_to_enu(lat, lon, alt, s["fix"].origin)[0]
-            m = got.get("deck_relative")
-            if m:
-                self.stamp[i, 3] = m[-1][0]
-                H[i, 11:14], H[i, 14:18] = m[-1][1][0], m[-1][2][0]
+        s = self.sensors
+        s.sample(rows, t, self.X[rows], self.OUT[rows], self.E[rows], self.spot_pos[rows],
+                 self.spot_quat[rows])
+        got = s.deliver(rows, t + late if first else t)
+        H, stamp = self.held, self.stamp
+        for c, (name, lo, hi) in enumerate(_HELD):
+            pos, stamps, values = got.get(name, (None, None, None))
+            if pos is None or not len(pos):
+                continue
+            r = rows[pos]
+            stamp[r, c] = stamps
+            if name == "range":
+                v = values[:, 0]
+                ok = np.isfinite(v)
+                H[r, 6] = np.where(ok, v, np.where(v > 0, s["range"].range_max, 0.0))
+                H[r, 7] = ok
+            elif name == "fix":  # (back to ENU about the origin, row by row as a suite's)
+                origin = s["fix"].origin
+                for j, i in enumerate(r):
+                    lat, lon, alt = values[j : j + 1].T
+                    H[i, 8:11] = sensmod.geodetic_to_enu(lat, lon, alt, origin)[0]
+            else:
+                H[r, lo:hi] = values
 
     def observation(self, rows):
         """The observations of ``rows`` (len(rows), obs_n) float32."""

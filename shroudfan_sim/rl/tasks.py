@@ -115,7 +115,7 @@ class HoverFlight(BatchFlight):
             windmod.Wind(speed=self.wind_speed, direction_from=direction, seed=seed)
             if self.wind_speed > 0.0 else None
         )
-        self.suites[i] = self.new_sensors(seed)
+        self.reset_sensors(i, seed)
         self.spot_pos[i] = (self.target[0], self.target[1], 0.0)  # the ground under the point
 
     def _world(self, rows, t):
@@ -240,7 +240,7 @@ class LandingFlight(BatchFlight):
         if self._wind_batch is not None:
             self._wind_batch.set_row(i, ev.wind)
         self.ships[i] = ev.ship
-        self.suites[i] = self.new_sensors(case.seed, noise=case.sensor_noise)
+        self.reset_sensors(i, case.seed, noise=case.sensor_noise)
         self.mon.reset_rows([i])
         self.near[i] = True
 

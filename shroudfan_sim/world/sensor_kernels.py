@@ -27,38 +27,51 @@ _RATES = STATE.spans["rates"][0]  # the first of the state's body rates (p, q, r
 
 
 @njit
-def imu(X, out, mass, par, z, bias, f, w):
-    """One IMU sample of N rows: f = F / m + b_a + sigma_a z0 (F the output row's total force,
-    which excludes gravity), w = omega + b_g + sigma_g z1 (the state's body rates), FRD; then,
-    when par[2] (the noise on), the bias random walks b_a += K_a sqrt(dt) z2, b_g += K_g
-    sqrt(dt) z3.  X (N, 13), out (N, NOUT); mass (N,); par (sigma_a, sigma_g, walk, K_a
-    sqrt(dt), K_g sqrt(dt)); z (N, 12) the draws (4, 3) of each row; bias (N, 6) (b_a, b_g)
-    in place; f, w (N, 3) out."""
-    sa, sg, ka, kg = par[0], par[1], par[3], par[4]
-    for i in range(X.shape[0]):
+def _imu_one(X, out, i, m, sa, sg, walk, ka, kg, z, bias, b, f, w):
+    """One IMU sample of row i (X, out, z, f, w) with bias row b: f = F / m + b_a + sigma_a
+    z0 (F the output row's total force, which excludes gravity), w = omega + b_g + sigma_g z1
+    (the state's body rates), FRD; then, when ``walk`` is not 0 (the noise on), the bias
+    random walks b_a += K_a sqrt(dt) z2, b_g += K_g sqrt(dt) z3 (ka, kg: K sqrt(dt))."""
+    for j in range(3):
+        f[i, j] = out[i, _FORCE + j] / m + bias[b, j] + sa * z[i, j]
+        w[i, j] = X[i, _RATES + j] + bias[b, 3 + j] + sg * z[i, 3 + j]
+    if walk != 0.0:
         for j in range(3):
-            f[i, j] = out[i, _FORCE + j] / mass[i] + bias[i, j] + sa * z[i, j]
-            w[i, j] = X[i, _RATES + j] + bias[i, 3 + j] + sg * z[i, 3 + j]
-    if par[2] != 0.0:
-        for i in range(X.shape[0]):
-            for j in range(3):
-                bias[i, j] = bias[i, j] + ka * z[i, 6 + j]
-                bias[i, 3 + j] = bias[i, 3 + j] + kg * z[i, 9 + j]
+            bias[b, j] = bias[b, j] + ka * z[i, 6 + j]
+            bias[b, 3 + j] = bias[b, 3 + j] + kg * z[i, 9 + j]
 
 
 @njit
-def imu_series(X, out, mass, par0, k_a, k_g, ts, t_prev, first, period, z, bias, f, w):
-    """Consecutive IMU samples of one vehicle at the times ts, each the ``imu`` kernel in
-    turn with the random-walk steps of its dt (the time since the one before: t_prev before
-    the first; one period when ``first``), the bias carried on: X (k, 13) the states, out
-    (k, NOUT) the loads at them, mass (1,), par0 the sensor's (sigma_a, sigma_g, walk, ., .),
-    k_a, k_g the walks' densities, z (k, 12) the draws, bias (1, 6) in place, f and w (k, 1,
-    3) out."""
-    par = par0.copy()
+def imu(X, out, mass, par, z, bias, f, w):
+    """One IMU sample of N rows (``_imu_one`` each): X (N, 13), out (N, NOUT); mass (N,); par
+    (sigma_a, sigma_g, walk, K_a sqrt(dt), K_g sqrt(dt)); z (N, 12) the draws (4, 3) of each
+    row; bias (N, 6) (b_a, b_g) in place; f, w (N, 3) out."""
+    for i in range(X.shape[0]):
+        _imu_one(X, out, i, mass[i], par[0], par[1], par[2], par[3], par[4], z, bias, i, f, w)
+
+
+@njit
+def imu_rows(X, out, mass, par, k_a, k_g, dt, z, bias, f, w):
+    """``imu`` of N rows each with its own time since its last sample, dt (N,): the random
+    walks' K_a sqrt(dt), K_g sqrt(dt) of each (k_a, k_g the densities)."""
+    for i in range(X.shape[0]):
+        d = math.sqrt(dt[i])
+        _imu_one(X, out, i, mass[i], par[0], par[1], par[2], k_a * d, k_g * d, z, bias, i, f,
+                 w)
+
+
+@njit
+def imu_series(X, out, mass, par, k_a, k_g, ts, t_prev, first, period, z, bias, f, w):
+    """Consecutive IMU samples of one vehicle at the times ts, each ``_imu_one`` in turn with
+    the random-walk steps of its dt (the time since the one before: t_prev before the first;
+    one period when ``first``), the bias carried on: X (k, 13) the states, out (k, NOUT) the
+    loads at them, mass (1,), par the sensor's (sigma_a, sigma_g, walk, ., .), k_a, k_g the
+    walks' densities, z (k, 12) the draws, bias (1, 6) in place, f and w (k, 3) out."""
     for j in range(X.shape[0]):
         dt = period if (first and j == 0) else ts[j] - (t_prev if j == 0 else ts[j - 1])
-        par[3], par[4] = k_a * math.sqrt(dt), k_g * math.sqrt(dt)
-        imu(X[j : j + 1], out[j : j + 1], mass, par, z[j : j + 1], bias, f[j], w[j])
+        d = math.sqrt(dt)
+        _imu_one(X, out, j, mass[0], par[0], par[1], par[2], k_a * d, k_g * d, z, bias, 0, f,
+                 w)
 
 
 @njit

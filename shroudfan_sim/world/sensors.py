@@ -466,11 +466,11 @@ class Imu(Sensor):
         self._last = ts[-1]
         self._k = self._k_after(ts[-1])
         z = self.noise.take(12 * k).reshape(k, 12)
-        f, w = np.empty((2, k, 1, 3))
+        f, w = np.empty((2, k, 3))
         kern.imu_series(X, out, self._mass_rows(mass), self._par, self.accel_rw, self.gyro_rw,
                         np.array(ts), t_prev, first, self.period, z, self.bias, f, w)
         lat = self.latency
-        self._queue.extend([(t + lat, (t, f[j], w[j])) for j, t in enumerate(ts)])
+        self._queue.extend([(t + lat, (t, f[j : j + 1], w[j : j + 1])) for j, t in enumerate(ts)])
 
     def _measure(self, t, dt, X, out, mass):
         m = self._mass_rows(mass)
