@@ -135,3 +135,19 @@ def test_a_divergence_in_the_middle_of_a_run(vehicle, what):
             c.E[0, 0] = math.nan  # the environment row goes non-finite
     _fly((a, b), [(4, None)] * 5 + [(1, None), (16, spin)])
     assert a.diverged and b.diverged
+
+
+def test_beyond_the_envelope_and_back(vehicle):
+    """A body rate beyond envelope.rate_max (not absurd) in the middle of a run, then inside
+    again, then beyond again: the envelope diagnostic and its count as one call per sample
+    sets them."""
+    a, b = _pair(vehicle, command_timeout=0.0)
+
+    def rate(p):
+        def act(c):
+            c.X[0, 10] = p
+        return act
+    plan = [(4, None)] * 5 + [(1, None), (8, rate(8.0)), (8, None), (3, rate(0.0)), (12, None),
+                              (5, rate(7.5)), (12, None)]
+    _fly((a, b), plan)
+    assert a.counters.envelope_exceeded == 2 and not a.diverged

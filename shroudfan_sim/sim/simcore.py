@@ -802,13 +802,15 @@ class SimCore:
         X0[...], E0[...], OUT0[...] = self.X, self.E, self.OUT
         self.engine.step_sampled(self.X, self.U[None], self.E, self.OUT, total, ats, n, XS, OS, HS)
         figures = HS[:ns].tolist()
-        reason_of = self.engine.reason_of
-        for f in figures:
-            if reason_of(f[0] != 0.0, f[1], f[2]):
+        eng = self.engine
+        if self.beyond_envelope or any(
+            f[0] == 0.0 or f[1] > eng.speed_max or f[2] > eng.rate_max for f in figures
+        ):  # (else every figure is inside the envelope: nothing to judge or count)
+            if any(eng.reason_of(f[0] != 0.0, f[1], f[2]) for f in figures):
                 self.X[...], self.E[...], self.OUT[...] = X0, E0, OUT0
                 return 0
-        for f in figures:  # (the envelope diagnostic as step's pieces set it)
-            self._divergence(f[0] != 0.0, f[1], f[2])
+            for f in figures:  # (the envelope diagnostic as step's pieces set it)
+                self._divergence(f[0] != 0.0, f[1], f[2])
         steps, dt = self.steps, self.dt
         self._imu.sample_series([(steps + a) * dt for a in at], XS[:n], OS[:n], self.sensors.mass)
         self.steps += total
