@@ -133,3 +133,18 @@ def test_beyond_a_finite_decks_edges_the_ground_is_the_sea(vehicle, extent):
             assert not c.beyond_deck, where
             assert np.allclose(c.E[0, GS][:3], truth, atol=1e-9), where
             assert c.OUT[0, OUT.I.h_over_r] < 4.0 / R, where
+
+
+def test_an_air_start_inside_a_ships_deck_is_refused(vehicle):
+    """A hover start counted from deck_height 0 over a ship whose deck stands above the sea
+    would begin inside the deck and diverge in its first steps (371 m/s after 10 ms before
+    this check): refused, naming the height it counts from; counted from the deck, it flies."""
+    ship = Ship(sea_state=4, speed=5.0, heading=0.0, seed=3)
+    x, y, z = ned_to_enu(ship.spot(0.0).position)
+    with pytest.raises(ValueError, match="inside the ship's deck.*deck_height"):
+        SimCore(vehicle, initial=InitialCondition(x=x, y=y, h_over_r=2.0), command_timeout=0.0,
+                ship=ship)
+    c = SimCore(vehicle, initial=InitialCondition(x=x, y=y, h_over_r=2.0, deck_height=z),
+                command_timeout=0.0, ship=ship)
+    c.step(400)
+    assert not c.diverged

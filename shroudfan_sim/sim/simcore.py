@@ -55,6 +55,7 @@ from .lockstep import Gate, refusal, stamp_ns
 
 # named slots of the flat arrays
 _GPOINT, _GNORMAL = GROUND.slice("point"), GROUND.slice("normal")
+_GS = ENV.slice("ground")
 _I_VSLIP = prm.PI.v_slip
 _POS, _VEL, _QUAT, _RATES = (STATE.slice(g) for g in ("position", "velocity", "quat", "rates"))
 _WIND = ENV.slice("wind")
@@ -396,6 +397,8 @@ class SimCore:
         self._update_env()
         if self.ship is not None:
             self._co_move(self.E[0, ENV.slice("ground_velocity")])
+            if ic.mode == "air":
+                self._clear_of_the_deck()
         self.OUT[0], _ = self.vehicle.evaluate(self.X[0], self.U, self.E[0])
         self._sensor_next = math.inf
         # the IMU whose samples step takes inside its calls (fuse_samples), the other sensors
@@ -406,6 +409,20 @@ class SimCore:
         if self.sensors is not None:
             self.sensors.reset()
             self._sample_sensors()
+
+    def _clear_of_the_deck(self):
+        """An air start over a ship's deck is above it: initial.deck_height is the ground the
+        hover height counts from, and a vehicle put inside the deck would be thrown out of it
+        at once (hundreds of m/s in the first steps: a divergence, not a flight)."""
+        g = self.E[0, _GS]
+        depth = self._deepest_contact(g[_GPOINT], g[_GNORMAL])
+        if depth > 0.0:
+            up = -float(g[_GPOINT][2])
+            raise ValueError(
+                f"the initial condition puts the vehicle {depth:.2f} m inside the ship's deck "
+                f"(its surface at {up:.2f} m above the sea under the start): initial.deck_height "
+                f"({self.initial.deck_height:g} m) is the height the hover counts from"
+            )
 
     def _co_move(self, deck_velocity_ned):
         """A vehicle that starts resting on the deck (initial.mode deck) moves with it: at the
