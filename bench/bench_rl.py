@@ -4,7 +4,7 @@ sub-environment advanced by one control period).  Prints figures; asserts nothin
 
     python bench/bench_rl.py [--sizes 1,64,1024] [--seconds 10] [--task landing|hover]
                              [--observe sensors|state] [--control-period 0.02]
-                             [--profile N]
+                             [--actions random|zero] [--profile N]
 
 The landing task's world is on: ShroudfanDeckLanding-v0's defaults (sea state 4, wind over
 the deck 10 m/s from ahead with Dryden turbulence and the hangar's air-wake, the campaign's
@@ -15,7 +15,10 @@ sub-environments end and autoreset at their own times and the reset cost is in t
 Figures per N: the time of the first reset (every sub-environment builds its ship, wind,
 sensors and start), then env-steps/s over about --seconds of stepping, measured by
 gymnasium.utils.performance.benchmark_vector_step (which counts the NEXT_STEP autoreset
-steps as no env-steps).  --profile N: a cProfile of N sub-environments' steps by function.
+steps as no env-steps).  ``--actions zero``: the zero action (each row's trim, open loop)
+instead, so that the episodes last seconds, not a fraction of one, and the figure is the
+stepping's more than the resets' (the same counting).  --profile N: a cProfile of N
+sub-environments' steps by function.
 """
 
 from __future__ import annotations
@@ -31,6 +34,7 @@ import time
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
 import gymnasium as gym  # noqa: E402
+import numpy as np  # noqa: E402
 from gymnasium.utils.performance import benchmark_vector_step  # noqa: E402
 
 import shroudfan_sim.rl as rl  # noqa: E402
@@ -41,14 +45,31 @@ def make(task, n, observe, period):
     return gym.make_vec(env_id, num_envs=n, observe=observe, control_period=period)
 
 
-def throughput(task, n, seconds, observe, period):
+def throughput(task, n, seconds, observe, period, actions="random"):
     vec = make(task, n, observe, period)
     t0 = time.perf_counter()
     vec.reset(seed=0)
     t_reset = time.perf_counter() - t0
-    rate = benchmark_vector_step(vec, target_duration=seconds, seed=0)
+    if actions == "zero":
+        rate = zero_action_steps(vec, seconds)
+    else:
+        rate = benchmark_vector_step(vec, target_duration=seconds, seed=0)
     vec.close()
     return t_reset, rate
+
+
+def zero_action_steps(vec, seconds):
+    """benchmark_vector_step's count (NEXT_STEP autoreset steps are no env-steps) with the
+    zero action."""
+    zero = np.zeros(vec.action_space.shape, dtype=np.float32)
+    vec.step(zero)
+    steps, done = 0, np.zeros(vec.num_envs, dtype=bool)
+    start = time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        _, _, term, trunc, _ = vec.step(zero)
+        steps += vec.num_envs - int(np.count_nonzero(done))
+        done = term | trunc
+    return steps / (time.perf_counter() - start)
 
 
 def profile(task, n, observe, period, steps=20):
@@ -77,13 +98,15 @@ def main(argv=None):
     ap.add_argument("--task", choices=("landing", "hover"), default="landing")
     ap.add_argument("--observe", choices=("sensors", "state"), default="sensors")
     ap.add_argument("--control-period", type=float, default=0.02)
+    ap.add_argument("--actions", choices=("random", "zero"), default="random")
     ap.add_argument("--profile", type=int, default=0)
     a = ap.parse_args(argv)
     print(f"task {a.task}, observe {a.observe}, control period {a.control_period:g} s, "
-          f"{os.cpu_count()} cores")
+          f"actions {a.actions}, {os.cpu_count()} cores (load average "
+          + " ".join(f"{v:.2f}" for v in os.getloadavg()) + ")")
     print(f"{'N':>6} {'first reset s':>14} {'env-steps/s':>12}")
     for n in (int(x) for x in a.sizes.split(",") if x):
-        t_reset, rate = throughput(a.task, n, a.seconds, a.observe, a.control_period)
+        t_reset, rate = throughput(a.task, n, a.seconds, a.observe, a.control_period, a.actions)
         print(f"{n:>6} {t_reset:>14.2f} {rate:>12,.0f}", flush=True)
     if a.profile:
         profile(a.task, a.profile, a.observe, a.control_period)
