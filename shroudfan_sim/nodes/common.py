@@ -332,9 +332,11 @@ def install_stop_handlers(stop):
 def spin_in_background(node):
     """Spin a node's callbacks in a daemon thread; returns (executor, thread, stop event).
     SIGTERM and SIGINT set the stop event, so that the caller's main loop ends cleanly (a bag
-    being recorded is closed).  A callback that raises is not swallowed: it is logged with its
-    traceback (FATAL), ``stop.error`` keeps the exception and the stop event is set, so that
-    the node ends with exit code 1."""
+    being recorded is closed), and so does the shutdown of the node's context: a loop need not
+    ask rclpy.ok() (two locks and a context manager; sim_node asked it every publish period,
+    a few microseconds of each).  A callback that raises is not swallowed: it is logged with
+    its traceback (FATAL), ``stop.error`` keeps the exception and the stop event is set, so
+    that the node ends with exit code 1."""
     from rclpy.executors import SingleThreadedExecutor
 
     import rclpy
@@ -363,6 +365,7 @@ def spin_in_background(node):
             )
             stop.set()
 
+    node.context.on_shutdown(stop.set)  # (at once if it is shut down already)
     th = threading.Thread(target=spin, daemon=True)
     th.start()
     install_stop_handlers(stop)

@@ -11,6 +11,7 @@ nodes reuse their message objects) and keeps it with the due time set by ``at``.
 
 from __future__ import annotations
 
+import functools
 import heapq
 import itertools
 import threading
@@ -48,6 +49,8 @@ class Outbox:
 
     def flush(self, everything=False):
         """Publish what is due (everything: all held, in order)."""
+        if not self._held:  # nothing held (as fast as possible): no clock read, no lock
+            return
         now = self.pacer.clock()
         while True:
             with self._lock:
@@ -73,9 +76,7 @@ class _Held:
 
     def __init__(self, outbox, pub):
         self._outbox, self._pub = outbox, pub
-
-    def publish(self, msg):
-        self._outbox.publish(self._pub, msg)
+        self.publish = functools.partial(outbox.publish, pub)  # publish(msg), one call less
 
     def __getattr__(self, name):
         return getattr(self._pub, name)

@@ -136,6 +136,7 @@ WRENCH_TOPICS = (
     ("rotors", "wrench/rotors", "rot"),
     ("contact", "wrench/contact", "contact"),
 )
+WRENCH_ORDER = tuple((i, key) for i, (key, _, _) in enumerate(WRENCH_TOPICS))
 
 
 class SimNode:
@@ -222,7 +223,8 @@ class SimNode:
         self._last_idle_pub = 0.0
         self._latest_sensors = {}  # {sensor: [its latest measurement]}: repeated while waiting
         self.exit_code = 0
-        self._matched, self._matched_at = {}, -1e9
+        self._matched_at = -1e9
+        self.set_matched({})  # none known yet: the first publish() looks
         # sim time that /clock runs ahead of the frozen state after a divergence
         self.clock_offset = 0.0
         self._diverged_wall = None
@@ -462,57 +464,76 @@ class SimNode:
     def _stamp(self):
         return seconds_to_stamp(self.core.t + self.clock_offset)
 
-    def refresh_matched(self, force=False):
-        """Which publishers have subscribers (checked every 0.2 s of wall time): messages
-        nobody receives are neither packed for the wire nor published (a bag gets them all)."""
-        now = time.perf_counter()
+    def refresh_matched(self, force=False, now=None):
+        """Which publishers have subscribers (checked every 0.2 s of wall time, ``now``: the
+        time.perf_counter() of the caller): messages nobody receives are neither packed for
+        the wire nor published (a bag gets them all)."""
+        now = time.perf_counter() if now is None else now
         if force or now - self._matched_at >= 0.2:
             self._matched_at = now
             pubs = [self.pub_odom, self.pub_inflow, self.pub_wind, *self.pub_wrench.values()]
             pubs += [*self.sensors.pub.values(), self.tf.pub]
             if self.pub_clock is not None:
                 pubs.append(self.pub_clock)
-            self._matched = {p: p.get_subscription_count() > 0 for p in pubs}
+            self.set_matched({p: p.get_subscription_count() > 0 for p in pubs})
+
+    def set_matched(self, matched):
+        """``matched`` ({publisher: has subscribers}, refresh_matched's) and what it leaves
+        each period to publish, looked up once here rather than per message (a publisher
+        not in it counts as matched, the wind's as not)."""
+        self._matched = matched
+        live = matched.get
+        self._live_odom = live(self.pub_odom, True)
+        self._live_tf = live(self.tf.pub, True)
+        self._live_wrench = tuple(w for w in WRENCH_ORDER if live(self.pub_wrench[w[1]], True))
+        self._live_inflow = live(self.pub_inflow, True)
+        self._live_wind = live(self.pub_wind, False)
+        self._live_clock = self.pub_clock is not None and live(self.pub_clock, True)
+        self._live_sensors = any(live(p, True) for p in self.sensors.pub.values())
+        self._live_any = any(matched.values())
 
     def publish(self, record=True):
         """odom, the four wrenches, rotor_inflow, wind/applied and /clock of the current
         state (recorded too unless ``record`` is false: a repeat of a state is not news)."""
         # a waiting node repeats the state 0.5 s after the last publish, not after the last
         # repeat (that put a copy of a fresh state on the wire every 0.5 s of a lockstep run)
-        self._last_idle_pub = time.perf_counter()
-        self.refresh_matched()
+        now = time.perf_counter()
+        self._last_idle_pub = now
+        self.refresh_matched(now=now)
         recorder = self.recorder if record else None
-        if recorder is None and not any(self._matched.values()):
+        rec = recorder is not None
+        if not (rec or self._live_any):
             return
         sec, nsec = self._stamp()
         c = self.core
-        y = (self._A @ c.X[0]).tolist()
+        y = self._A.dot(c.X[0]).tolist()  # (gemv as A @ x: the same bits, a call less)
         if y[6] < 0.0:  # the quaternion (ROS order x, y, z, w) with w >= 0
-            y[3:7] = [-v for v in y[3:7]]
+            y[3:7] = -y[3], -y[4], -y[5], -y[6]
         out = c.OUT[0]
         t_ns = sec * 1000000000 + nsec
         emit = self._emit if record else self._send
-        rec = recorder is not None
-        m = self._matched
-        if rec or m.get(self.pub_odom, True):
+        if rec or self._live_odom:
             data = self.wire_odom.pack(sec, nsec, y[0:7], y[7:13])
             emit(self.pub_odom, self.topic["odom"], "odom", data, t_ns)
-        self.tf.publish(sec, nsec, y, m, recorder)  # odom -> base_link, stamped as odom
-        if rec or any(m.get(p, True) for p in self.pub_wrench.values()):
+        if rec or self._live_tf:  # odom -> base_link, stamped as odom
+            self.tf.publish(sec, nsec, y, self._matched, recorder)
+        wrenches = WRENCH_ORDER if rec else self._live_wrench
+        if wrenches:
             w = (out[self._wrench_idx] * self._wrench_sign).tolist()
-            for i, (key, _, _) in enumerate(WRENCH_TOPICS):
-                if rec or m.get(self.pub_wrench[key], True):
-                    data = self.wire_wrench[key].pack(sec, nsec, w[6 * i : 6 * i + 6])
-                    emit(self.pub_wrench[key], self.topic[key], "wrench", data, t_ns)
-        if rec or m.get(self.pub_inflow, True):
+            for i, key in wrenches:
+                data = self.wire_wrench[key].pack(sec, nsec, w[6 * i : 6 * i + 6])
+                emit(self.pub_wrench[key], self.topic[key], "wrench", data, t_ns)
+        if rec or self._live_inflow:
             data = self.wire_inflow.pack(sec, nsec, inflow_values(out[self._inflow_idx]))
             emit(self.pub_inflow, self.topic["rotor_inflow"], "rotor_inflow", data, t_ns)
-        self.publish_wind(sec, nsec, t_ns, recorder)
-        self.publish_clock(record)
+        if rec or self._live_wind:
+            self.publish_wind(sec, nsec, t_ns, recorder)
+        if self._live_clock or (rec and self.pub_clock is not None):
+            self.publish_clock(record)
 
     def publish_clock(self, record=True):
         if self.pub_clock is not None and (
-            (record and self.recorder is not None) or self._matched.get(self.pub_clock, True)
+            (record and self.recorder is not None) or self._live_clock
         ):
             sec, nsec = self._stamp()
             data = self.wire_clock.pack(sec, nsec)
@@ -531,13 +552,13 @@ class SimNode:
     def publish_wind(self, sec, nsec, t_ns, recorder):
         """wind/applied: the wind at the vehicle (odom ENU, m/s), to ``recorder`` too."""
         rec = recorder is not None
-        if not rec and not self._matched.get(self.pub_wind, False):
+        if not (rec or self._live_wind):
             return
         m = self._wind_msg
         m.header.stamp.sec, m.header.stamp.nanosec = sec, nsec
         w = self.core.wind_enu()
         m.twist.linear.x, m.twist.linear.y, m.twist.linear.z = (float(v) for v in w[:3])
-        if self._matched.get(self.pub_wind, False):
+        if self._live_wind:
             self.pub_wind.publish(m)
         if rec:
             record_message(recorder, self.topic["wind/applied"], m, t_ns)
@@ -545,12 +566,15 @@ class SimNode:
     def publish_sensors(self):
         """The sensor measurements delivered by now, each with its own sample-time stamp (the
         queues are drained whether or not anybody listens)."""
-        t_ns = int(round(self.core.t * 1e9))
         measurements = self.core.pop_sensors()
+        if not measurements:  # no sensors
+            return
         self._latest_sensors.update({k: v[-1:] for k, v in measurements.items() if v})
-        self.sensors.publish(
-            measurements, self._matched, self.recorder, self.topic, t_ns, at=self.outbox.at
-        )
+        if self.recorder is not None or self._live_sensors:
+            t_ns = int(round(self.core.t * 1e9))
+            self.sensors.publish(
+                measurements, self._matched, self.recorder, self.topic, t_ns, at=self.outbox.at
+            )
 
     def repeat(self):
         """The state again, with each sensor's latest sample delivered (unrecorded): what a
@@ -606,8 +630,10 @@ class SimNode:
                 period = self.sub_steps * self.core.dt
                 t = self.core.t
                 self.publish_diagnostics()
-            if moved and not lockstep and self._deliver_until(t, should_stop):
-                self.pacer.wait(t, period, should_stop)
+            # (as fast as possible there is nothing to wait for: nothing is held)
+            if moved and not lockstep and self.pacer.real_time_factor > 0.0:
+                if self._deliver_until(t, should_stop):
+                    self.pacer.wait(t, period, should_stop)
             elif not moved and self._idle(left):
                 self.exit_code = 3
                 break
@@ -637,7 +663,8 @@ class SimNode:
         then its messages; False when nothing moved (waiting, paused or diverged)."""
         c = self.core
         was = c.diverged
-        self._wake.clear()  # (before looking: an input from now on wakes the wait)
+        if self._wake.is_set():  # (before looking: an input from now on wakes the wait)
+            self._wake.clear()
         steps = c.step_lockstep() if self.cfg["lockstep"] else c.step(self.sub_steps)
         if not steps:
             if self._publish_now:
@@ -647,9 +674,12 @@ class SimNode:
         # each sample at its delivery time, the state of t at t (Outbox; at once when running
         # as fast as possible)
         self.publish_sensors()
-        self.outbox.at(c.t + self.clock_offset)
+        paced = self.pacer.real_time_factor > 0.0  # (else every message goes at once)
+        if paced:
+            self.outbox.at(c.t + self.clock_offset)
         self.publish()
-        self.outbox.at(None)
+        if paced:
+            self.outbox.at(None)
         if c.diverged and not was:
             self.node.get_logger().error(
                 f"state diverged at t = {c.t:.3f} s: {c.diverged_reason}; "
@@ -732,7 +762,7 @@ def main(args=None):
         )
     )
     try:
-        sim.run(lambda: stop.is_set() or not rclpy.ok())
+        sim.run(stop.is_set)  # set on a signal, a raising callback, the context's shutdown
     finally:
         sim.close()
         ex.shutdown()
