@@ -3,7 +3,10 @@
 subscriber, CPU use at real time, and the topic rates a subscriber measures; and, in one
 process without DDS, the CPU time of one publish period of SimNode (integration, sensor
 sampling, messages) with the sensors on and off, best of ``--runs``, with ``--profile`` the
-cProfile of that loop.  Prints figures with the load average beside them; asserts nothing.
+cProfile of that loop: SimNode._advance with nobody subscribed, the node's whole loop
+(SimNode.run) with odom taken as subscribed as in the ROS run (odom built and handed to
+rclpy, which has no reader to send it to: the ROS run's period less the DDS delivery), and
+every message built.  Prints figures with the load average beside them; asserts nothing.
 
     python bench/bench_node.py [--seconds 10] [--runs 3] [--profile] [--only inproc|ros]
 
@@ -32,16 +35,27 @@ from rosutil import Listener, start_node, stamp, stop  # noqa: E402
 PERIODS = 2000  # publish periods (20 s of sim time) per in-process run
 
 
+def only_odom(sim, pub):  # publishers an in-process run takes as subscribed: the ROS run's
+    return pub is sim.pub_odom
+
+
+def every(sim, pub):
+    return True
+
+
 def load_average():
     return "load average " + " ".join(f"{v:.2f}" for v in os.getloadavg())
 
 
-def in_process(sensors, runs, profile=False, live=False):
+def in_process(sensors, runs, profile=False, subscribed=None, loop=False):
     """Best CPU seconds of one publish period of SimNode._advance (real_time_factor 0, no
-    subscriber: nothing goes on the wire; ``live``: every publisher taken as subscribed, so
-    each message is built and handed to rclpy) over ``runs`` runs of PERIODS periods; with
-    ``profile`` the cProfile of one more run, printed."""
+    subscriber: nothing goes on the wire; ``subscribed(sim, publisher)``: the publishers taken
+    as subscribed, whose messages are built and handed to rclpy, which has no DDS reader to
+    send them to; ``loop``: the periods of the node's own loop, SimNode.run, around
+    _advance) over ``runs`` runs of PERIODS periods; with ``profile`` the cProfile of one
+    more run, printed."""
     import cProfile
+    import itertools
     import pstats
 
     import rclpy
@@ -57,23 +71,29 @@ def in_process(sensors, runs, profile=False, live=False):
             over.append(Parameter("sensors.enabled", value=False))
         node = rclpy.create_node("bench_sim_node", parameter_overrides=over)
         sim = SimNode(node)
-        if live:
+        if subscribed is not None:
             sim.refresh_matched(force=True)
-            sim._matched = dict.fromkeys(sim._matched, True)
-            sim._matched_at = math.inf
-        for _ in range(200):  # compiled, warm
-            sim._advance()
+            sim.set_matched({p: subscribed(sim, p) for p in sim._matched})
+            sim._matched_at = math.inf  # not looked at again
+
+        def periods(n):
+            if loop:
+                turns = itertools.count()
+                sim.run(lambda: next(turns) >= n)
+            else:
+                for _ in range(n):
+                    sim._advance()
+
+        periods(200)  # compiled, warm
         best = math.inf
         for _ in range(runs):
             c0 = time.process_time()
-            for _ in range(PERIODS):
-                sim._advance()
+            periods(PERIODS)
             best = min(best, (time.process_time() - c0) / PERIODS)
         if profile:
             pr = cProfile.Profile()
             pr.enable()
-            for _ in range(PERIODS):
-                sim._advance()
+            periods(PERIODS)
             pr.disable()
             pstats.Stats(pr).sort_stats("tottime").print_stats(18)
         node.destroy_node()
@@ -192,12 +212,16 @@ def main(argv=None):
     inproc = {}  # case -> CPU s per period (in the --json line beside the ROS figures)
     if a.only != "ros":
         print(f"in one process, no DDS, 400 Hz RK4, 100 Hz publish period ({load_average()}):")
-        for what, sensors, live in (
-            ("sensors on (the default)", True, False),
-            ("sensors off", False, False),
-            ("sensors on, every message built and published (no DDS reader)", True, True),
+        odom = "odom taken as subscribed, the node's loop (SimNode.run; no DDS reader)"
+        for what, sensors, subscribed, loop in (
+            ("sensors on (the default)", True, None, False),
+            ("sensors off", False, None, False),
+            (f"sensors on, {odom}", True, only_odom, True),
+            (f"sensors off, {odom}", False, only_odom, True),
+            ("sensors on, every message built and published (no DDS reader)", True, every, False),
         ):
-            per = in_process(sensors, a.runs, a.profile and not live, live)
+            per = in_process(sensors, a.runs, a.profile and subscribed is not every, subscribed,
+                             loop)
             inproc[what] = {"cpu_s_per_period": per, "sim_s_per_cpu_s": 0.01 / per,
                             "load_average": list(os.getloadavg())}
             print(
