@@ -203,7 +203,7 @@ class SensorRows:
         imu = sr.s
         z = sr.noise.take(r, 12)
         par = np.array([imu.accel_sigma, imu.gyro_sigma, 1.0, 0.0, 0.0])
-        f, w = np.empty((2, len(r), 3))
+        f, w = sen._pair_rows(len(r))
         bias = self.bias_imu[r]
         for walk in (True, False):  # (Imu._par[2]: the walk when the row is noisy)
             m = self.noisy[r] == walk

@@ -409,6 +409,13 @@ class Sensor:
         raise NotImplementedError
 
 
+def _pair_rows(n):
+    """Two (n, 3) arrays (the specific force and the rates) in one allocation (indexed: an
+    ndarray unpacked as ``f, w = a`` is iterated through __getitem__ to an IndexError)."""
+    fw = np.empty((2, n, 3))
+    return fw[0], fw[1]
+
+
 class Imu(Sensor):
     """Specific force and body rates (FRD) of a MEMS IMU at the c.g.  ``sample(t, X, OUT,
     mass)``: X (N, 13) state, OUT (N, NOUT) output rows of the loads at that state, mass kg
@@ -466,7 +473,7 @@ class Imu(Sensor):
         self._last = ts[-1]
         self._k = self._k_after(ts[-1])
         z = self.noise.take(12 * k).reshape(k, 12)
-        f, w = np.empty((2, k, 3))
+        f, w = _pair_rows(k)
         kern.imu_series(X, out, self._mass_rows(mass), self._par, self.accel_rw, self.gyro_rw,
                         np.array(ts), t_prev, first, self.period, z, self.bias, f, w)
         lat = self.latency
@@ -479,7 +486,7 @@ class Imu(Sensor):
             self._par_dt = dt
             par[3], par[4] = self.accel_rw * math.sqrt(dt), self.gyro_rw * math.sqrt(dt)
         z = self.noise.take(12)  # (4, 3): white accel, white gyro, the two bias increments
-        f, w = np.empty((2, self.n, 3))
+        f, w = _pair_rows(self.n)
         # f = F / m + b_a + sigma_a z0, w = omega + b_g + sigma_g z1; when noisy the bias
         # random walk, b += K sqrt(dt) z2, z3 (compiled: sensor_kernels.imu)
         kern.imu(X, out, m, par, z, self.bias, f, w)
