@@ -99,8 +99,8 @@ def test_a_row_without_noise_measures_the_truth():
     rows = SensorRows(values, 2, MASS, 0.02)
     rows.reset_row(0, 1, 0.0)
     rows.reset_row(1, 1, 1.0)
-    X, OUT_, E, spot, quat = _inputs(np.random.default_rng(1), 2)
-    X[1], OUT_[1], E[1], spot[1], quat[1] = X[0], OUT_[0], E[0], spot[0], quat[0]
+    X, OUT_, E, spot, quat = (np.repeat(a[:1], 2, axis=0)  # (two rows alike)
+                              for a in _inputs(np.random.default_rng(1), 2))
     rows.sample(np.arange(2), np.zeros(2), X, OUT_, E, spot, quat)
     got = rows.deliver(np.arange(2), np.full(2, 1.0))
     pos, _, v = got["imu"]

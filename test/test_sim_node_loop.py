@@ -26,11 +26,12 @@ def _context(dom):
 def _in_thread(fn):
     """fn() in a thread that is not the main one (spin_in_background installs its SIGTERM
     and SIGINT handlers only from the main thread: pytest's are left alone)."""
-    out = []
-    th = threading.Thread(target=lambda: out.append(fn()))
+    got = []
+    th = threading.Thread(target=lambda: got.append(fn()))
     th.start()
     th.join(10.0)
-    return out[0]
+    assert got, "fn did not return within 10 s"
+    return got.pop()
 
 
 def test_the_stop_event_is_set_when_the_context_shuts_down():

@@ -11,7 +11,7 @@ import pytest
 
 from shroudfan_sim.model.frames import ned_to_enu
 from shroudfan_sim.model.params import CONTROL_NAMES
-from shroudfan_sim.model.slots import OUT
+from shroudfan_sim.model.slots import ENV, OUT, STATE
 from shroudfan_sim.sim.simcore import InitialCondition, SimCore
 from shroudfan_sim.world import sensors as sen
 from shroudfan_sim.world.ship import Ship
@@ -130,9 +130,9 @@ def test_a_divergence_in_the_middle_of_a_run(vehicle, what):
 
     def spin(c):
         if what == "absurd_rate":
-            c.X[0, 10] = 400.0  # p, far beyond the absurd body rate
+            c.X[0, STATE.I.rates_p] = 400.0  # far beyond the absurd body rate
         else:
-            c.E[0, 0] = math.nan  # the environment row goes non-finite
+            c.E[0, ENV.slice("wind")] = math.nan  # the environment row goes non-finite
     _fly((a, b), [(4, None)] * 5 + [(1, None), (16, spin)])
     assert a.diverged and b.diverged
 
@@ -145,7 +145,7 @@ def test_beyond_the_envelope_and_back(vehicle):
 
     def rate(p):
         def act(c):
-            c.X[0, 10] = p
+            c.X[0, STATE.I.rates_p] = p
         return act
     plan = [(4, None)] * 5 + [(1, None), (8, rate(8.0)), (8, None), (3, rate(0.0)), (12, None),
                               (5, rate(7.5)), (12, None)]

@@ -35,7 +35,11 @@ from ..model import frames, stability, trim as trim_mod
 from ..model.params import CONTROL_NAMES
 from ..model.slots import STATE
 from ..model.vehicle import Vehicle
-from ..sim.engine import FlightDeck
+from ..model.atmosphere import G0
+from ..sim.engine import Engine, FlightDeck
+from ..sim.simcore import SimCore
+from ..world.sensor_rows import SensorRows
+from ..world.sensors import load_config as load_sensor_config
 from ..world.wind import Wind
 
 _POS, _VEL, _QUAT = (STATE.slice(g) for g in ("position", "velocity", "quat"))
@@ -300,18 +304,24 @@ def _demo():
 
 
 def _rl_batch(veh):
-    """The rl package's batch (rl/tasks.py) with its rows spread over the cores, as it runs from
-    64 sub-environments (rl/flight.py; dynamics.step_batch_parallel): a hover task of two rows,
-    reset and stepped (a kernel's signature is the arrays' types, not their length)."""
-    from ..rl import tasks
-
-    flight = tasks.HoverFlight(2, vehicle=veh, parallel=True)
-    rows = np.arange(flight.n)
-    for i in rows:
-        flight.seed_row(int(i), seed=int(i))
-    flight.reset_rows(rows)
-    for _ in range(STEPS):
-        flight.step_rows(rows, np.zeros((flight.n, 4)))
+    """The kernels of the rl package's batch (rl/flight.py; not imported here: it stands above
+    the scenarios), as it runs from 64 sub-environments: its rows spread over the cores
+    (Engine(parallel=True): dynamics.step_batch_parallel) and each row's sensors on its own
+    clock (world.sensor_rows.SensorRows); two rows of a hover (a kernel's signature is the
+    arrays' types, not their length)."""
+    core = SimCore(veh, command_timeout=0.0)
+    X, U, E, OUT = (np.repeat(a, 2, axis=0) for a in (core.X, core.U[None], core.E, core.OUT))
+    engine = Engine(veh, core.dt, parallel=True)
+    rows = SensorRows(load_sensor_config(None), 2, veh.params.values["mass.weight"] / G0,
+                      8 * core.dt)
+    for i in range(2):
+        rows.reset_row(i, i)
+    spot, quat = np.zeros((2, 3)), np.tile([1.0, 0.0, 0.0, 0.0], (2, 1))
+    idx = np.arange(2)
+    for k in range(STEPS):
+        engine.step(X, U, U.copy(), E, OUT, 8)
+        rows.sample(idx, np.full(2, k * 8 * core.dt), X, OUT, E, spot, quat)
+        rows.deliver(idx, np.full(2, k * 8 * core.dt))
 
 
 def parts():
@@ -349,7 +359,7 @@ def parts():
         ("deck-landing autopilot and referee", deck_autopilot),
         ("landing (model only)", lambda: _landing(veh)),
         ("demo", _demo),
-        ("rl batch, rows over the cores (rl/tasks.py from 64 sub-environments)",
+        ("rl batch kernels: rows over the cores, each row's sensors (rl/flight.py)",
          lambda: _rl_batch(veh)),
     ]
 

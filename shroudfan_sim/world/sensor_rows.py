@@ -16,11 +16,13 @@ import math
 
 import numpy as np
 
+from ..model.slots import ENV, GROUND, STATE
 from . import sensor_kernels as kern
 from . import sensors as sen
 
-_POS, _QUAT = sen._POS, sen._QUAT
-_GS, _GPOINT, _GNORMAL = sen._GS, sen._GPOINT, sen._GNORMAL
+_POS, _QUAT = STATE.slice("position"), STATE.slice("quat")
+_GS = ENV.slice("ground")
+_GPOINT, _GNORMAL = GROUND.slice("point"), GROUND.slice("normal")
 
 ROW_BLOCK = 256  # normal draws a row's Generator gives at once (the same numbers in any blocks)
 # the values a measurement keeps, per sensor (a row of floats each)
@@ -203,7 +205,7 @@ class SensorRows:
         imu = sr.s
         z = sr.noise.take(r, 12)
         par = np.array([imu.accel_sigma, imu.gyro_sigma, 1.0, 0.0, 0.0])
-        f, w = sen._pair_rows(len(r))
+        f, w = sen.pair_rows(len(r))
         bias = self.bias_imu[r]
         for walk in (True, False):  # (Imu._par[2]: the walk when the row is noisy)
             m = self.noisy[r] == walk

@@ -409,7 +409,7 @@ class Sensor:
         raise NotImplementedError
 
 
-def _pair_rows(n):
+def pair_rows(n):
     """Two (n, 3) arrays (the specific force and the rates) in one allocation (indexed: an
     ndarray unpacked as ``f, w = a`` is iterated through __getitem__ to an IndexError)."""
     fw = np.empty((2, n, 3))
@@ -473,7 +473,7 @@ class Imu(Sensor):
         self._last = ts[-1]
         self._k = self._k_after(ts[-1])
         z = self.noise.take(12 * k).reshape(k, 12)
-        f, w = _pair_rows(k)
+        f, w = pair_rows(k)
         kern.imu_series(X, out, self._mass_rows(mass), self._par, self.accel_rw, self.gyro_rw,
                         np.array(ts), t_prev, first, self.period, z, self.bias, f, w)
         lat = self.latency
@@ -486,7 +486,7 @@ class Imu(Sensor):
             self._par_dt = dt
             par[3], par[4] = self.accel_rw * math.sqrt(dt), self.gyro_rw * math.sqrt(dt)
         z = self.noise.take(12)  # (4, 3): white accel, white gyro, the two bias increments
-        f, w = _pair_rows(self.n)
+        f, w = pair_rows(self.n)
         # f = F / m + b_a + sigma_a z0, w = omega + b_g + sigma_g z1; when noisy the bias
         # random walk, b += K sqrt(dt) z2, z3 (compiled: sensor_kernels.imu)
         kern.imu(X, out, m, par, z, self.bias, f, w)
