@@ -298,3 +298,20 @@ def test_replay_csv_not_utf8_names_the_file(tmp_path):
     p.write_bytes(b"t,n,e,d,roll,pitch,yaw\n0,0,0,0,0,0,0\n# caf\xe9\n")
     with pytest.raises(ValueError, match=r"latin1\.csv: not UTF-8 text \(byte 0xe9 on line 3\)"):
         DR.DeckReplay.from_csv(p)
+
+
+@pytest.mark.parametrize("t0", [0.0, 37.26, 4000.02])
+def test_the_motion_on_a_grid_of_times_is_the_direct_one(t0):
+    """Ship.spot(t, grid=True) (the phasors rotated step by step, rl/tasks.py's chunks) gives
+    the direct form's motion to rounding: 51 control times of 0.02 s, three seas."""
+    t = t0 + np.arange(51) / 50.0
+    for sea, seed in ((3, 1), (5, 7), (6, 2)):
+        ship = S.Ship(sea_state=sea, speed=8.0, heading=0.3, seed=seed)
+        a, b = ship.spot(t), ship.spot(t, grid=True)
+        for name in ("position", "velocity", "quat", "omega_ned"):
+            x, y = getattr(a, name), getattr(b, name)
+            scale = max(1.0, float(np.max(np.abs(x))))
+            assert np.max(np.abs(x - y)) < 1e-12 * scale, (name, np.max(np.abs(x - y)))
+        assert not np.array_equal(a.position, b.position)  # (not the direct form itself)
+    with pytest.raises(ValueError, match="evenly spaced"):
+        ship.spot(np.array([0.0, 0.02, 0.05]), grid=True)

@@ -160,7 +160,7 @@ class LandingFlight(BatchFlight):
     lowest foot over the deck) (potential-based shaping), - W_TILT tilt^2 - W_RATE |omega|^2
     - W_ACTION |a|^2 / 4; on a termination PASS or FAIL by the landing report."""
 
-    CHUNK = 50  # control steps of spot motion computed at a time (world.ship: ~60 us each)
+    CHUNK = 50  # control steps of spot motion computed at a time (world.ship, on a grid)
     W_PROGRESS = 10.0  # 1/m
     W_TILT = 1.0  # 1/rad^2, tilt from the deck normal
     W_RATE = 0.1  # 1/(rad/s)^2
@@ -228,7 +228,7 @@ class LandingFlight(BatchFlight):
 
     def _episode(self, i, rng, options):
         case = options.get("case") or self.draw_case(rng)
-        ev = landing.environment(case, self.cfg, self._chunk_times(0))
+        ev = landing.environment(case, self.cfg, self._chunk_times(0), grid=True)
         sp = landing.spots_of([ev])
         X0, E0, ap = landing.start_batch([case], [ev], sp.plane[0], self.vehicle, self.cfg)
         self.X[i], self.E[i] = X0[0], E0[0]
@@ -256,7 +256,8 @@ class LandingFlight(BatchFlight):
     def _world(self, rows, t):
         for i in rows[self.k[rows] - self.k0[rows] > self.CHUNK]:  # the next chunk's motion
             k0 = int(self.k[i])
-            self._keep(i, k0, landing.spots_of([_Spot(self.ships[i].spot(self._chunk_times(k0)))]))
+            spot = self.ships[i].spot(self._chunk_times(k0), grid=True)
+            self._keep(i, k0, landing.spots_of([_Spot(spot)]))
         k = self.k[rows] - self.k0[rows]
         plane = self.plane[rows, k]
         self.spot_pos[rows], self.spot_vel[rows] = plane[:, _GPOINT], plane[:, _GVEL]

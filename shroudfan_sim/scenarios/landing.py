@@ -245,12 +245,13 @@ def regulator(vehicle, condition, cfg):
 SHIP_CACHE = 32  # ships (and their spot motions) kept per process: a cell's seeds, and more
 
 
-def _ship_motion(case: LandingCase, cfg, times):
+def _ship_motion(case: LandingCase, cfg, times, grid=False):
     """(ship, its spot's DeckState at ``times``, its deck planes then): built once per process
     for each sea, ship speed, wave direction, seed and times (the seed k of every cell of a
     campaign is the same sea: common random numbers), the same arrays each time (a cache of
     the same computation: the same bits).  The ship's motion at 6,001 control times is
-    3 million sines and cosines (512 wave components)."""
+    3 million sines and cosines (512 wave components); ``grid``: the times a chunk of evenly
+    spaced ones, the motion by the phasors' rotation (world.ship Ship._basis)."""
     t = np.asarray(times, dtype=float)
     key = (
         int(case.sea_state),
@@ -259,6 +260,7 @@ def _ship_motion(case: LandingCase, cfg, times):
         int(case.seed),
         t.shape,
         hash(t.tobytes()),
+        bool(grid),
     )
     got = _SHIPS.get(key)
     if got is None:
@@ -269,7 +271,7 @@ def _ship_motion(case: LandingCase, cfg, times):
             wave_from_relative=math.radians(cfg["ship.wave_from_relative"]),
             seed=case.seed,
         )
-        spot = ship.spot(t)
+        spot = ship.spot(t, grid)
         got = (ship, spot, spot.ground_plane())
         for a in (*vars(spot).values(), got[2]):
             if isinstance(a, np.ndarray):
@@ -283,9 +285,10 @@ def _ship_motion(case: LandingCase, cfg, times):
 _SHIPS: dict = {}  # per process: _ship_motion's ships, in the order they were built
 
 
-def environment(case: LandingCase, cfg, times):
-    """The case's ship, wind and spot motion at ``times`` (control times of the landing)."""
-    ship, spot, plane = _ship_motion(case, cfg, times)
+def environment(case: LandingCase, cfg, times, grid=False):
+    """The case's ship, wind and spot motion at ``times`` (control times of the landing;
+    ``grid``: _ship_motion's)."""
+    ship, spot, plane = _ship_motion(case, cfg, times, grid)
     gusts = ()
     if case.gust != 0.0:
         # across the deck from starboard (ship heading 0: from the east), in the low hover

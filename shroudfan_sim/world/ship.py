@@ -484,15 +484,32 @@ class Ship:
         return np.stack(np.broadcast_arrays(surge, sway, heave, roll, pitch, yaw)).astype(complex)
 
     # -- motions -------------------------------------------------------------------------
-    def _basis(self, t):
-        th = np.asarray(t, dtype=float)[..., None] * self.omega_e + self.phase_e
+    def _basis(self, t, grid=False):
+        """(cos, sin) of every component's encounter phase at t, (..., 2K).  ``grid``: t is
+        an evenly spaced 1-D array (a chunk of control times), and the phasors e^(i theta)
+        are taken exactly at t[0] and for one step, the rest by repeated rotation: within a
+        few n eps of the direct values for n times (test_ship), where the direct form costs a
+        chunk of 50 steps 51,000 sines and cosines (rl/tasks.py)."""
+        t = np.asarray(t, dtype=float)
+        if grid and t.ndim == 1 and len(t) > 2:
+            d = np.diff(t)
+            if np.ptp(d) > 1e-9 * abs(d[0]) + 1e-12:
+                raise ValueError("a grid of times is evenly spaced")
+            z = np.empty((len(t), len(self.omega_e)), dtype=complex)
+            z[0] = np.exp(1j * (t[0] * self.omega_e + self.phase_e))  # (cos, sin: the same bits)
+            step = np.exp(1j * (d[0] * self.omega_e))
+            for j in range(1, len(t)):
+                np.multiply(z[j - 1], step, out=z[j])
+            return np.concatenate([z.real, z.imag], axis=-1)
+        th = t[..., None] * self.omega_e + self.phase_e
         c, s = np.cos(th), np.sin(th)
         return np.concatenate([c, s], axis=-1)
 
-    def motions(self, t):
+    def motions(self, t, grid=False):
         """(eta, eta_dot, eta_ddot): the six motions (surge, sway, heave [m], roll, pitch,
-        yaw [rad]) about the mean track and their derivatives, shape (..., 6)."""
-        b = self._basis(t)
+        yaw [rad]) about the mean track and their derivatives, shape (..., 6) (``grid``:
+        _basis')."""
+        b = self._basis(t, grid)
         return b @ self._M0.T, b @ self._M1.T, b @ self._M2.T
 
     def wave_elevation(self, t):
@@ -500,10 +517,11 @@ class Ship:
         th = np.asarray(t, dtype=float)[..., None] * self.omega_e + self.phase_e
         return np.cos(th) @ self.sea.amplitude
 
-    def state(self, t, lever=(0.0, 0.0, 0.0)) -> DeckState:
-        """DeckState of the ship-fixed point ``lever`` (body FRD from the c.g., m) at t."""
+    def state(self, t, lever=(0.0, 0.0, 0.0), grid=False) -> DeckState:
+        """DeckState of the ship-fixed point ``lever`` (body FRD from the c.g., m) at t
+        (``grid``: t evenly spaced, _basis')."""
         t = np.asarray(t, dtype=float)
-        eta, etad, etadd = self.motions(t)
+        eta, etad, etadd = self.motions(t, grid)
         if t.ndim == 0:
             return self._state_scalar(t, eta, etad, etadd, lever)
         mean = np.concatenate([self.position0, [-self._cg_height]]) + t[..., None] * self._track
@@ -533,9 +551,9 @@ class Ship:
             t, bp, bv, ba, e, tuple(etad[3:].tolist()), tuple(etadd[3:].tolist()), r
         )
 
-    def spot(self, t) -> DeckState:
-        """DeckState of the landing spot."""
-        return self.state(t, self.spot_lever)
+    def spot(self, t, grid=False) -> DeckState:
+        """DeckState of the landing spot (``grid``: t evenly spaced, _basis')."""
+        return self.state(t, self.spot_lever, grid)
 
     def ground_plane(self, t) -> np.ndarray:
         """The deck plane at the landing spot as the 12 slots of slots.GROUND (NED):
