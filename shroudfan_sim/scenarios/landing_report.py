@@ -196,11 +196,14 @@ class TouchdownMonitor:
         self.bounces = np.zeros(n, dtype=np.int64)
         self.settle_pos = np.full((n, 3), np.nan)
         self.rollover = rollover_angle(vehicle.params.values)  # rad
+        self._fresh = {}  # reset_rows' fresh monitors, by their number of rows
 
     def reset_rows(self, rows):
         """Vehicles ``rows`` (indices) back to their state before the first step (a new
         landing in their place: rl/'s autoreset)."""
-        fresh = TouchdownMonitor(self.vehicle, len(rows), self.cfg)
+        fresh = self._fresh.get(len(rows))
+        if fresh is None:  # (a monitor before its first step, kept: read, never written)
+            fresh = self._fresh[len(rows)] = TouchdownMonitor(self.vehicle, len(rows), self.cfg)
         for name, value in vars(fresh).items():
             mine = getattr(self, name)
             if name in ("figures", "flags"):
