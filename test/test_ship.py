@@ -315,3 +315,17 @@ def test_the_motion_on_a_grid_of_times_is_the_direct_one(t0):
         assert not np.array_equal(a.position, b.position)  # (not the direct form itself)
     with pytest.raises(ValueError, match="evenly spaced"):
         ship.spot(np.array([0.0, 0.02, 0.05]), grid=True)
+
+
+def test_the_deck_kinematics_cross_product_is_numpys():
+    """deck_state._cross (the spot motion's w x r) is np.cross bit for bit, broadcast both ways,
+    at extreme magnitudes and with non-finite entries."""
+    from shroudfan_sim.world.deck_state import _cross
+
+    rng = np.random.default_rng(3)
+    for sa, sb in (((51, 3), (51, 3)), ((3,), (51, 3)), ((51, 3), (3,)), ((3,), (3,))):
+        a = rng.normal(size=sa) * rng.choice([1e-300, 1.0, 1e300], size=sa)
+        b = rng.normal(size=sb)
+        b.flat[0] = np.inf
+        a.flat[-1] = np.nan
+        assert np.array_equal(_cross(a, b), np.cross(a, b), equal_nan=True)

@@ -59,7 +59,11 @@ def _rates(ed, edd, cf, sf, ct, st):
 
 
 def _cross(a, b):
-    return np.cross(a, b)
+    """np.cross of (..., 3) vectors (broadcast), its very operations (a1 b2 - a2 b1, ...: the
+    same bits) without its axis handling: a third of its time on a chunk of 51 times."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], -1)
 
 
 def _rot(R, v):
