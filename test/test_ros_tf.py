@@ -62,9 +62,14 @@ def _listen_tf(lis):
 
 
 def _listen_static(lis):
+    """/tf_static as tf2_ros's TransformListener hears it (StaticListenerQoS: transient local,
+    depth 100): a depth of 1, the broadcaster's, keeps one of two vehicles' latched messages
+    when both arrive before the listener takes the first (seen beside CPU hogs)."""
     lis.msgs["/tf_static"] = []
+    listener_qos = tf_static_qos()
+    listener_qos.depth = 100
     lis.node.create_subscription(
-        TFMessage, "/tf_static", lis.msgs["/tf_static"].append, tf_static_qos()
+        TFMessage, "/tf_static", lis.msgs["/tf_static"].append, listener_qos
     )
 
 
@@ -150,7 +155,8 @@ def test_two_namespaced_vehicles_have_their_own_frames():
     finally:
         lis.close()
         outs = [stop(p) for p in procs]
-    assert ok, [text[-2000:] for text in outs]
+    heard = {k: len(lis.msgs[k]) for k in ("/uav1/odom", "/uav2/odom", "/tf_static")}
+    assert ok, (heard, [text[-1500:] for text in outs])
     static = transforms(lis.msgs["/tf_static"])
     for ns in ("uav1", "uav2"):
         for f in ("imu_link", "range_link", "gps_link"):
