@@ -28,11 +28,18 @@ class Pieces:
     # per sample, as before (the same results: test_simcore_sampling)
     fuse_samples = True
 
-    def _limit(self, t, k):
-        """At most k steps from t, cut at the next possible command timeout."""
+    def _piece(self, t, k, kd, sensor_next):
+        """At most k steps from t, cut at the next possible command timeout, the deck's rate
+        change (kd steps; None: none held), the next environment sample and sensor_next."""
         if self.command_timeout > 0 and not self.in_failsafe:
             left = self.command_timeout - (t - self.last_command_t)
             k = max(1, min(k, int(left / self.dt) + 1))
+        if kd is not None:
+            k = min(k, kd)
+        if self._env_sources():
+            k = min(k, self._steps_to(self._env_next, t))
+        if sensor_next < math.inf:
+            k = min(k, self._steps_to(sensor_next, t))
         return k
 
     def _steps_to(self, t_next, t):
@@ -58,11 +65,8 @@ class Pieces:
         imu = self._imu
         if imu is None or not self.fuse_samples:
             return 0
-        others = math.inf
-        for o in self._other_sensors:
-            if o._k * o.period < others:
-                others = o._k * o.period
-        imu_next = imu._k * imu.period
+        others = min((o.next_time for o in self._other_sensors), default=math.inf)
+        imu_next = imu.next_time
         t = (self.steps + k) * self.dt
         if imu_next > t + 1e-9 or self.engine.moves(self.U, self.U_cmd):
             return 0
@@ -77,13 +81,7 @@ class Pieces:
             if self.deck.acts_at(t) or (env and t >= self._env_next - 1e-9):
                 break
             imu_next = imu.after(t)
-            piece = self._limit(t, left - total)
-            kd = self.deck.steps_until(t)
-            if kd is not None:
-                piece = min(piece, kd)
-            if env:
-                piece = min(piece, self._steps_to(self._env_next, t))
-            total += min(piece, self._steps_to(min(imu_next, others), t))
+            total += self._piece(t, left - total, self.deck.steps_until(t), min(imu_next, others))
             t = (self.steps + total) * self.dt
             if imu_next > t + 1e-9:
                 break  # (a piece that ends elsewhere: the last of the call)

@@ -154,7 +154,6 @@ def _finite(key, value):
 
 @dataclass
 class SimCore(Pieces):
-
     vehicle: Vehicle
     rate: float = 400.0
     initial: InitialCondition = field(default_factory=InitialCondition)
@@ -404,8 +403,8 @@ class SimCore(Pieces):
         on = s is not None and s["imu"].enabled
         self._imu = s["imu"] if on else None
         self._other_sensors = [o for o in s.active if o.name != "imu"] if on else []
-        if self.sensors is not None:
-            self.sensors.reset()
+        if s is not None:
+            s.reset()
             self._sample_sensors()
 
     def _clear_of_the_deck(self):
@@ -709,16 +708,10 @@ class SimCore(Pieces):
         done = 0
         while done < n:
             self._check_timeout()
-            k = self._limit(self.t, n - done)
             kd = self.deck.schedule(self.t)
-            if kd is not None:
-                k = min(k, kd)
-            if self._env_sources():
-                if self.t >= self._env_next - 1e-9:
-                    self._update_env()
-                k = min(k, self._steps_to(self._env_next, self.t))
-            if self._sensor_next < math.inf:  # up to the next sensor sample time
-                k = min(k, self._steps_to(self._sensor_next, self.t))
+            if self._env_sources() and self.t >= self._env_next - 1e-9:
+                self._update_env()
+            k = self._piece(self.t, n - done, kd, self._sensor_next)
             moved = self._imu_run(k, n - done)
             if moved:
                 done += moved
@@ -743,8 +736,7 @@ class SimCore(Pieces):
         """The due sensors measure the present state (with the loads evaluated at it: OUT
         holds those of the last step's start)."""
         s = self.sensors
-        imu = s["imu"]
-        if imu.enabled and imu._k * imu.period <= self.t + 1e-9:  # (only the IMU reads them)
+        if s["imu"].next_time <= self.t + 1e-9:  # (only the IMU reads them)
             dynamics.derivs(self.X[0], self.U, self.E[0], self.P, self._out_now[0], self._xdot)
         g = self.deck_row()[None]  # (the range sensor sees the ground in E: the sea beyond)
         due = self.t >= s["deck_relative"].next_time - 1e-9  # (the deck attitude only then)
