@@ -142,7 +142,6 @@ class SensorRows:
         self.n = int(n)
         self.mass = float(mass)
         suite = sen.SensorSuite(values, n=1)  # (each sensor's configuration)
-        self.suite = suite
         self.sensors = {}
         for name in sen.SENSOR_NAMES:
             s = suite[name]
@@ -179,11 +178,8 @@ class SensorRows:
         self.bias_imu[i] = np.concatenate([imu.accel_b0 * s["imu"].noise.take(one, 3), g],
                                           axis=1)[0]
         self.bias_range[i] = s["range"].s.b0 * s["range"].noise.take(one, 1)[0, 0]
-        fix = s["fix"].s
-        self.e_fix[i] = fix.gm_sigma * s["fix"].noise.take(one, 3)[0]
-        deck = s["deck_relative"].s
-        self.e_deck[i] = np.broadcast_to(deck.gm_sigma, (3,)) * s["deck_relative"].noise.take(
-            one, 3)[0]
+        for e, sr in ((self.e_fix, s["fix"]), (self.e_deck, s["deck_relative"])):
+            e[i] = sr.s.error.sigma * sr.noise.take(one, 3)[0]  # (GaussMarkov's start)
 
     def sample(self, rows, t, X, OUT, E, spot, spot_quat):
         rows = np.asarray(rows, dtype=np.int64)
@@ -243,8 +239,7 @@ class SensorRows:
         noisy = np.flatnonzero(self.noisy[r])
         if len(noisy):  # (Fix._measure: the Gauss-Markov step's draws, then the white ones)
             rn = r[noisy]
-            e = self._gauss_markov(self.e_fix, rn, fix.gm_sigma, fix.tau, dt[noisy],
-                                   sr.noise.take(rn, 3))
+            e = self._gauss_markov(self.e_fix, rn, fix.error, dt[noisy], sr.noise.take(rn, 3))
             enu[noisy] = enu[noisy] + e + fix.white_sigma * sr.noise.take(rn, 3)
         out = np.empty((len(r), 3))
         for j in range(len(r)):  # (row by row: the conversion's matrix product of one row)
@@ -258,9 +253,7 @@ class SensorRows:
         noisy = np.flatnonzero(self.noisy[r])
         if len(noisy):  # (DeckRelative._measure: the Gauss-Markov step's draws, then six)
             rn = r[noisy]
-            sigma = np.full(3, float(deck.gm_sigma))
-            e = self._gauss_markov(self.e_deck, rn, sigma, deck.tau, dt[noisy],
-                                   sr.noise.take(rn, 3))
+            e = self._gauss_markov(self.e_deck, rn, deck.error, dt[noisy], sr.noise.take(rn, 3))
             p, qq = pos[noisy], q[noisy]
             kern.deck_errors(p, qq, e, deck.position_sigma, deck.attitude_sigma,
                              sr.noise.take(rn, 6))
@@ -268,11 +261,12 @@ class SensorRows:
         return np.concatenate([pos, q], axis=1)
 
     @staticmethod
-    def _gauss_markov(e, r, sigma, tau, dt, z):
-        """Rows r of the Gauss-Markov errors ``e`` one step of their dt on (world.sensors
-        .GaussMarkov.step, the same operations on each): their new errors (len(r), 3)."""
-        phi = np.array([math.exp(-d / tau) for d in dt])  # (math.exp, as each row's own)
-        drive = sigma * np.sqrt(1.0 - phi * phi)[:, None]
+    def _gauss_markov(e, r, gm, dt, z):
+        """Rows r of the Gauss-Markov errors ``e`` one step of their dt on (``gm``: the one
+        vehicle's world.sensors.GaussMarkov, its sigma and tau; the same operations as its
+        step on each row): their new errors (len(r), 3)."""
+        phi = np.array([math.exp(-d / gm.tau) for d in dt])  # (math.exp, as each row's own)
+        drive = gm.sigma * np.sqrt(1.0 - phi * phi)[:, None]
         new = phi[:, None] * e[r] + drive * z
         e[r] = new
         return new

@@ -469,7 +469,8 @@ class Imu(Sensor):
         k = len(ts)
         if self.n != 1 or len(X) != k or len(out) != k:
             raise ValueError("sample_series: one vehicle, a state and loads row per time")
-        first, t_prev = self._last is None, self._last or 0.0  # (the dt of _tick)
+        first = self._last is None  # (the dt of _tick: one period for the first sample)
+        t_prev = 0.0 if first else self._last
         self._last = ts[-1]
         self._k = self._k_after(ts[-1])
         z = self.noise.take(12 * k).reshape(k, 12)
