@@ -69,9 +69,9 @@ def workspace(tmp_path_factory):
 
 
 def _seed_kernel_cache(ws):
-    """The installed copy's numba cache entries, copied from those of another copy of the
-    package: this tree (which the node tests before this module ran) or the venv's (which
-    `make setup` warmed), whichever holds more for a directory.
+    """The installed copy's numba cache entries, copied from those of the other copies of the
+    package: this tree (which the node tests before this module ran) and the venv's (which
+    `make setup` warmed) (scenarios.warmup.seed_cache).
 
     numba keys its on-disk cache by the source file's directory and validates each entry by a
     hash of the source file's bytes, so the installed copy (the same files at another path)
@@ -80,42 +80,18 @@ def _seed_kernel_cache(ws):
     installed paths the installed sim_node loads them; an installed file that differs from
     the copy's fails numba's hash check and is compiled, as without the seeding.  What these
     tests check (the layout `ros2 run` relies on, the installed executable running from the
-    installed files) is unchanged.  Without a user cache directory, or with a numba whose
-    cache locator differs, nothing is copied and the kernels compile.  Returns the installed
-    copy's cache directories, for removal (its scratch path is never used again)."""
-    try:
-        import numba
-        from numba.core.caching import _CacheLocator
+    installed files) is unchanged.  Without numba or its cache directory nothing is copied
+    and the kernels compile.  Returns the installed copy's new cache directories, for removal
+    (its scratch path is never used again)."""
+    from shroudfan_sim.scenarios import warmup
 
-        from shroudfan_sim.model import jit  # noqa: F401  (sets numba's cache directory)
-
-        def cache_of(pkg_dir):
-            return os.path.join(
-                numba.config.CACHE_DIR,
-                _CacheLocator.get_suitable_cache_subpath(os.path.join(str(pkg_dir), "x.py")),
-            )
-
-    except (ImportError, AttributeError):
-        return []
-    if not numba.config.CACHE_DIR or not os.path.isdir(numba.config.CACHE_DIR):
-        return []
     site = next((ws / "install" / "shroudfan_sim").glob("lib/python3*/site-packages"))
+    installed = site / "shroudfan_sim"
+    made = [d for d in warmup.kernel_cache_dirs(installed).values() if not os.path.exists(d)]
     copies = [os.path.join(ROOT, "shroudfan_sim")]
     copies += glob.glob(os.path.join(VENV, "lib", "python3*", "site-packages", "shroudfan_sim"))
-    made = []
-    for src_dir, _, files in os.walk(copies[0]):
-        if "__pycache__" in src_dir or not any(f.endswith(".py") for f in files):
-            continue
-        rel = os.path.relpath(src_dir, copies[0])
-        dst = cache_of(site / "shroudfan_sim" / rel)
-        if not (site / "shroudfan_sim" / rel).is_dir() or os.path.exists(dst):
-            continue
-        # one copy's directory whole: an index names its own data files
-        found = [cache_of(os.path.join(c, rel)) for c in copies]
-        found = [d for d in found if os.path.isdir(d)]
-        if found:
-            shutil.copytree(max(found, key=lambda d: len(os.listdir(d))), dst)
-        made.append(dst)  # seeded or not: the installed copy's own entries go too
+    for copy in copies:
+        warmup.seed_cache(copy, installed)
     return made
 
 

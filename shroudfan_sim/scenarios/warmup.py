@@ -386,36 +386,45 @@ def warm(out=None, skip=()) -> list:
     return done
 
 
-def seed_cache(warmed, other, cache_dir=None) -> int:
-    """Give the copy ``other`` of the package (its shroudfan_sim directory) the numba cache
-    entries of the copy ``warmed`` it has none of: numba keys its on-disk cache by the directory
-    of each kernel's source file, so a second copy of the same files would compile every kernel
-    again (the test suite imports the source tree, `make setup` warms the pip install).  An
-    entry serves only the same source (numba checks it against a hash of the file): a copied
-    entry of a file that differs is compiled again, as without it.  ``cache_dir``: numba's
-    (model.jit's) by default.  Returns the number of kernels whose entries were copied (0
-    without numba)."""
+def kernel_cache_dirs(package, cache_dir=None) -> dict:
+    """{directory relative to ``package`` (a copy's shroudfan_sim directory): numba's cache
+    directory of its kernels}, for each source directory of the copy: numba keys its on-disk
+    cache by the directory of each kernel's source file.  ``cache_dir``: numba's (model.jit's)
+    by default; {} without numba or a cache directory."""
     try:
         import numba
         from numba.core.caching import _CacheLocator
     except ImportError:
-        return 0
+        return {}
     from ..model import jit
 
-    if not jit.ENABLED:
-        return 0
     cache_dir = cache_dir or numba.config.CACHE_DIR
-
-    def cache_of(package, rel):
-        path = os.path.join(os.path.abspath(package), rel, "x.py")
-        return os.path.join(cache_dir, _CacheLocator.get_suitable_cache_subpath(path))
-
-    copied = 0
-    for here, _, files in os.walk(other):
+    if not jit.ENABLED or not cache_dir:
+        return {}
+    dirs = {}
+    for here, _, files in os.walk(package):
         if "__pycache__" in here or not any(f.endswith(".py") for f in files):
             continue
-        rel = os.path.relpath(here, other)
-        src, dst = cache_of(warmed, rel), cache_of(other, rel)
+        path = os.path.join(os.path.abspath(here), "x.py")
+        dirs[os.path.relpath(here, package)] = os.path.join(
+            cache_dir, _CacheLocator.get_suitable_cache_subpath(path)
+        )
+    return dirs
+
+
+def seed_cache(warmed, other, cache_dir=None) -> int:
+    """Give the copy ``other`` of the package (its shroudfan_sim directory) the numba cache
+    entries of the copy ``warmed`` it has none of (kernel_cache_dirs: a second copy of the same
+    files would compile every kernel again; the test suite imports the source tree, `make
+    setup` warms the pip install).  An entry serves only the same source (numba checks it
+    against a hash of the file): a copied entry of a file that differs is compiled again, as
+    without it.  Returns the number of kernels whose entries were copied (0 without numba)."""
+    sources = kernel_cache_dirs(warmed, cache_dir)
+    copied = 0
+    for rel, dst in kernel_cache_dirs(other, cache_dir).items():
+        src = sources.get(rel)
+        if src is None:
+            continue
         for index in sorted(glob.glob(os.path.join(glob.escape(src), "*.nbi"))):
             name = os.path.basename(index)
             if os.path.exists(os.path.join(dst, name)):
