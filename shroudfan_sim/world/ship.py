@@ -489,7 +489,7 @@ class Ship:
         an evenly spaced 1-D array (a chunk of control times), and the phasors e^(i theta)
         are taken exactly at t[0] and for one step, the rest by repeated rotation: within a
         few n eps of the direct values for n times (test_ship), where the direct form costs a
-        chunk of 50 steps 51,000 sines and cosines (rl/tasks.py)."""
+        chunk of 51 times 52,000 sines and cosines (rl/tasks.py)."""
         t = np.asarray(t, dtype=float)
         if grid and t.ndim == 1 and len(t) > 2:
             d = np.diff(t)
