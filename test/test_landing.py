@@ -77,6 +77,32 @@ def test_relative_pose_on_a_rolled_pitched_deck(vehicle):
     assert rim_h[0] == pytest.approx(1.0 - vehicle.params.values["geometry.rim_offset_z"])
 
 
+@pytest.mark.parametrize("count", [1, 4, 12])
+def test_reset_rows_restores_only_the_rows_reset(vehicle, count):
+    """TouchdownMonitor.reset_rows of several rows at once (rl/'s batched autoreset): those
+    rows as a new monitor's, the others untouched, and the geometry (4 feet, 12 rim points:
+    arrays whose length can equal the number of rows reset) left alone."""
+    n = 16
+    mon = TouchdownMonitor(vehicle, n, landing.load_config())
+    fresh = TouchdownMonitor(vehicle, n, landing.load_config())
+    gear, rim = mon.gear.copy(), mon.rim.copy()
+    mon.figures[:] = 7.0
+    mon.flags[:] = True
+    mon.bounces[:] = 3
+    mon.settle_pos[:] = 1.5
+    rows = np.arange(n - count, n)  # the last rows: beyond the length of the geometry arrays
+    mon.reset_rows(rows)
+    others = np.setdiff1d(np.arange(n), rows)
+    np.testing.assert_array_equal(mon.figures[:, rows], fresh.figures[:, rows])
+    np.testing.assert_array_equal(mon.flags[:, rows], fresh.flags[:, rows])
+    np.testing.assert_array_equal(mon.bounces[rows], fresh.bounces[rows])
+    np.testing.assert_array_equal(mon.settle_pos[rows], fresh.settle_pos[rows])
+    assert np.all(mon.figures[:, others] == 7.0) and mon.flags[:, others].all()
+    assert np.all(mon.bounces[others] == 3) and np.all(mon.settle_pos[others] == 1.5)
+    np.testing.assert_array_equal(mon.gear, gear)
+    np.testing.assert_array_equal(mon.rim, rim)
+
+
 def test_the_autopilot_tracks_a_deck_moving_with_the_ship(vehicle):
     """TrimLQR about the station-keeping trim (ship speed, wind over deck) holds a target moving
     at the ship's velocity with no steady error (the velocity reference is in its state)."""

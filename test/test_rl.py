@@ -202,3 +202,57 @@ def test_the_parallel_kernel_flies_the_same_episodes():
     assert a.flight.engine.parallel and not b.flight.engine.parallel
     for x, y in zip(_episodes(a, 20, 3), _episodes(b, 20, 3)):
         assert data_equivalence(x[:-1], y[:-1], exact=True)
+
+
+def test_rows_reset_at_their_own_times_fly_their_single_envs():
+    # rows reset together (several in one call) and apart (reset_mask), so that their spot
+    # motion chunks (LandingFlight.CHUNK control steps each, here 6) fall due at different
+    # steps and together: each row bit for bit the single env of its seed, stepped the same
+    class Chunked(envs.LandingFlight):
+        CHUNK = 6  # (open loop the episodes last 30-60 steps: chunks of 6 fall due often)
+
+    class Vec(envs.DeckLandingVectorEnv):
+        flight_type = Chunked
+
+    class One(envs.DeckLandingEnv):
+        flight_type = Chunked
+
+    kw = dict(max_time=30.0, control_period=0.05, sea_states=(3, 5))
+    n, steps = 3, 40
+    vec = Vec(num_envs=n, **kw)
+    singles = [One(**kw) for _ in range(n)]
+    seeds = [11, 12, 13]
+    vec.reset(seed=seeds)
+    obs = [s.reset(seed=seeds[i])[0] for i, s in enumerate(singles)]
+    later = {3: [1], 10: [0, 2]}  # step -> rows reset then (new seeds): 7 steps apart, a
+    # chunk (CHUNK + 1 steps) apart, so that rows of different episode steps fall due together
+    rng = np.random.default_rng(0)
+    refresh = []  # (step, row) of each chunk computed after a row's first
+    ended = np.zeros(n, bool)
+    for k in range(steps):
+        if k in later:
+            mask = np.zeros(n, bool)
+            mask[later[k]] = True
+            ended[later[k]] = False
+            new = [100 + 10 * k + i for i in range(n)]
+            o, _ = vec.reset(seed=new, options={"reset_mask": mask})
+            for i in later[k]:
+                obs[i] = singles[i].reset(seed=new[i])[0]
+                assert np.array_equal(o[i], obs[i]), (k, i)
+        a = rng.uniform(-0.01, 0.01, (n, 4)).astype(np.float32)
+        k0_before = vec.flight.k0.copy()
+        o, r, te, tr, _ = vec.step(a)
+        for i, s in enumerate(singles):
+            if ended[i]:  # NEXT_STEP: the vector env resets the row (its own Generator on)
+                oi, ri, tei, tri = s.reset()[0], 0.0, False, False
+            else:
+                oi, ri, tei, tri, _ = s.step(a[i])
+            same = np.array_equal(o[i], oi) and r[i] == ri
+            assert same and te[i] == tei and tr[i] == tri, (k, i)
+        ended = te | tr
+        for i in np.flatnonzero(vec.flight.k0 != k0_before):
+            if vec.flight.k0[i] > 0:
+                refresh.append((k, int(i)))
+    # chunks fell due at different steps, and for more than one row at some step
+    steps_of = [k for k, _ in refresh]
+    assert len(set(steps_of)) >= 3 and len(steps_of) > len(set(steps_of)), refresh

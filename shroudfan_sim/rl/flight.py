@@ -92,7 +92,7 @@ def controls_to_action(u, u_trim, lo, hi):
 
 class BatchFlight:
     """The rows of N sub-environments.  Subclasses (rl/tasks.py) give the world of a new
-    episode (``_episode``), the environment rows at the rows' times (``_world``), the
+    episode (``_episodes``), the environment rows at the rows' times (``_world``), the
     integration of one control step (``_integrate``) and the reward and end (``_judge``)."""
 
     def __init__(
@@ -164,16 +164,15 @@ class BatchFlight:
     def reset_rows(self, rows, options=None):
         """New episodes in ``rows`` (each from its own Generator): their observations."""
         rows = np.asarray(rows, dtype=np.int64)
-        for i in rows:
-            self._episode(int(i), self.rngs[i], options or {})
-            self.k[i] = 0
-            self.prev_action[i] = 0.0
-            self.held[i] = 0.0
-            self.stamp[i] = np.nan
+        self._episodes(rows, options or {})
+        self.k[rows] = 0
+        self.prev_action[rows] = 0.0
+        self.held[rows] = 0.0
+        self.stamp[rows] = np.nan
         t0 = self.k[rows] / self.control_rate
         self._world(rows, t0)
-        for i in rows:  # the loads at the start (the IMU's first sample reads them)
-            self.OUT[i], _ = self.vehicle.evaluate(self.X[i], self.U[i], self.E[i])
+        # the loads at the start (the IMU's first sample reads them), row by row in one call
+        self.OUT[rows] = self.vehicle.evaluate_batch(self.X[rows], self.U[rows], self.E[rows])[0]
         self._sense(rows, t0, first=True)
         self._start_judge(rows)
         return self.observation(rows)
@@ -250,6 +249,12 @@ class BatchFlight:
         return np.clip(np.nan_to_num(o).astype(np.float32), *self.bounds)
 
     # the task's parts (rl/tasks.py)
+    def _episodes(self, rows, options):
+        """The worlds of new episodes in ``rows``: ``_episode`` row by row (a task may build
+        the rows that reset together at once, each from its own Generator)."""
+        for i in rows:
+            self._episode(int(i), self.rngs[i], options)
+
     def _episode(self, i, rng, options):
         raise NotImplementedError
 

@@ -226,38 +226,51 @@ class LandingFlight(BatchFlight):
             gust=gust, gust_duration=gust_t, sensor_noise=noise,
         )
 
-    def _episode(self, i, rng, options):
-        case = options.get("case") or self.draw_case(rng)
-        ev = landing.environment(case, self.cfg, self._chunk_times(0), grid=True)
-        sp = landing.spots_of([ev])
-        X0, E0, ap = landing.start_batch([case], [ev], sp.plane[0], self.vehicle, self.cfg)
-        self.X[i], self.E[i] = X0[0], E0[0]
-        self.U[i] = self.u_trim[i] = ap.U[0]
-        self._keep(i, 0, sp)
+    def _episodes(self, rows, options):
+        """The rows that reset together at once: each row's case from its own Generator, its
+        own ship, wind and first chunk of spot motion (landing.environment), then one
+        landing.start_batch and one spot stacking for all (row by row the same arithmetic)."""
+        cases = [options.get("case") or self.draw_case(self.rngs[i]) for i in rows]
+        times = self._chunk_times(0)
+        evs = [landing.environment(c, self.cfg, times, grid=True) for c in cases]
+        sp = landing.spots_of(evs)
+        X0, E0, ap = landing.start_batch(cases, evs, sp.plane[0], self.vehicle, self.cfg)
+        self.X[rows], self.E[rows] = X0, E0
+        self.U[rows] = self.u_trim[rows] = ap.U
+        self._keep(rows, 0, sp)
         if self.deck is None:
-            self.deck = FlightDeck.of_ship(ev.ship, landing.SEA_HEIGHT)
-        self.winds[i], self.cases[i], self.autopilots[i] = ev.wind, case, ap
-        if self._wind_batch is not None:
-            self._wind_batch.set_row(i, ev.wind)
-        self.ships[i] = ev.ship
-        self.reset_sensors(i, case.seed, noise=case.sensor_noise)
-        self.mon.reset_rows([i])
-        self.near[i] = True
+            self.deck = FlightDeck.of_ship(evs[0].ship, landing.SEA_HEIGHT)
+        for j, i in enumerate(rows):
+            case, ev = cases[j], evs[j]
+            # (the autopilot of the reset, one row per row reset with this one: a one-row
+            # env's is its own, rl/evaluate.ReferenceAutopilot)
+            self.winds[i], self.cases[i], self.autopilots[i] = ev.wind, case, ap
+            if self._wind_batch is not None:
+                self._wind_batch.set_row(i, ev.wind)
+            self.ships[i] = ev.ship
+            self.reset_sensors(i, case.seed, noise=case.sensor_noise)
+        self.mon.reset_rows(rows)
+        self.near[rows] = True
 
     def _chunk_times(self, k0):
         return (k0 + np.arange(self.CHUNK + 1)) / self.control_rate
 
-    def _keep(self, i, k0, sp):
-        """Row i's spot motion from control step k0 on (landing.spots_of's arrays)."""
-        self.k0[i] = k0
-        self.plane[i], self.quat[i], self.omega[i] = sp.plane[:, 0], sp.quat[:, 0], sp.omega[:, 0]
-        self.tilt[i], self.yaw[i] = sp.tilt[:, 0], sp.yaw[:, 0]
+    def _keep(self, rows, k0, sp):
+        """The spot motion of ``rows`` from control step(s) k0 on (landing.spots_of's arrays,
+        (times, rows, ...), one column per row)."""
+        self.k0[rows] = k0
+        self.plane[rows] = sp.plane.swapaxes(0, 1)
+        self.quat[rows] = sp.quat.swapaxes(0, 1)
+        self.omega[rows] = sp.omega.swapaxes(0, 1)
+        self.tilt[rows], self.yaw[rows] = sp.tilt.T, sp.yaw.T
 
     def _world(self, rows, t):
-        for i in rows[self.k[rows] - self.k0[rows] > self.CHUNK]:  # the next chunk's motion
-            k0 = int(self.k[i])
-            spot = self.ships[i].spot(self._chunk_times(k0), grid=True)
-            self._keep(i, k0, landing.spots_of([_Spot(spot)]))
+        due = rows[self.k[rows] - self.k0[rows] > self.CHUNK]  # the next chunk's motion
+        if due.size:
+            k0 = self.k[due]
+            spots = [_Spot(self.ships[i].spot(self._chunk_times(k), grid=True))
+                     for i, k in zip(due, k0)]
+            self._keep(due, k0, landing.spots_of(spots))
         k = self.k[rows] - self.k0[rows]
         plane = self.plane[rows, k]
         self.spot_pos[rows], self.spot_vel[rows] = plane[:, _GPOINT], plane[:, _GVEL]

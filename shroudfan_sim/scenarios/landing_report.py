@@ -196,20 +196,24 @@ class TouchdownMonitor:
         self.bounces = np.zeros(n, dtype=np.int64)
         self.settle_pos = np.full((n, 3), np.nan)
         self.rollover = rollover_angle(vehicle.params.values)  # rad
-        self._fresh = {}  # reset_rows' fresh monitors, by their number of rows
+        self._fresh = None  # reset_rows' fresh one-vehicle monitor
 
     def reset_rows(self, rows):
         """Vehicles ``rows`` (indices) back to their state before the first step (a new
-        landing in their place: rl/'s autoreset)."""
-        fresh = self._fresh.get(len(rows))
+        landing in their place: rl/'s autoreset): each per-vehicle array's rows from a fresh
+        one-vehicle monitor (the geometry, e.g. the 4 feet or the 12 rim points, is no
+        per-vehicle array whatever the number of rows)."""
+        fresh = self._fresh
         if fresh is None:  # (a monitor before its first step, kept: read, never written)
-            fresh = self._fresh[len(rows)] = TouchdownMonitor(self.vehicle, len(rows), self.cfg)
+            fresh = self._fresh = TouchdownMonitor(self.vehicle, 1, self.cfg)
+        rows = np.asarray(rows, dtype=np.int64)
         for name, value in vars(fresh).items():
             mine = getattr(self, name)
             if name in ("figures", "flags"):
                 continue  # their rows are the attributes reset here
-            if isinstance(value, np.ndarray) and value.shape[:1] == (len(rows),):
-                mine[rows] = value
+            if (isinstance(value, np.ndarray) and value.shape[:1] == (1,)
+                    and mine.shape[:1] == (self.n,)):
+                mine[rows] = value[0]
 
     def relative(self, X, spot_pos, spot_vel, omega, deck_C):
         """Per vehicle: c.g. position in the deck frame, velocity relative to the deck point
