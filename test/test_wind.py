@@ -216,6 +216,23 @@ def test_builtin_wake_deficit_and_recovery():
     assert np.allclose(dvv[1], wk.perturbation(pts[1], vrel)[0])
 
 
+def test_wind_for_wod_reference_speed_kept_per_config():
+    # the kept reference speed is the computed one bit for bit, and a config with another
+    # Charnock constant (another profile) gets its own, not the kept one
+    ship = S.Ship(sea_state=4, speed=8.0, seed=1)
+    W._REFERENCE_SPEEDS.clear()
+    first = W.wind_for_wod(ship, 12.0, 0.3, turbulence=None).mean.speed_ref
+    kept = W.wind_for_wod(ship, 12.0, 0.3, turbulence=None).mean.speed_ref
+    W._REFERENCE_SPEEDS.clear()
+    again = W.wind_for_wod(ship, 12.0, 0.3, turbulence=None).mean.speed_ref
+    assert first == kept == again
+    rough = S.default_config().with_overrides({"wind.charnock": 0.05})
+    other = S.Ship(sea_state=4, speed=8.0, seed=1, config=rough)
+    w = W.wind_for_wod(other, 12.0, 0.3, turbulence=None)
+    assert w.mean.speed_ref != first
+    assert w.wind_over_deck()[0] == pytest.approx(12.0, rel=1e-6)
+
+
 def test_wind_over_deck_and_airwake_move_with_the_ship():
     ship = S.Ship(sea_state=4, speed=8.0, heading=math.radians(30), seed=1)
     w = W.wind_for_wod(ship, 15.0, math.radians(20), turbulence=None)

@@ -568,13 +568,33 @@ def wind_for_wod(ship, wod_speed, wod_direction, height=None, **kw):
     w = vrel + vship  # true wind at h_ref
     spd = math.hypot(w[0], w[1])
     frm = math.atan2(-w[1], -w[0]) if spd > 0 else 0.0
-    probe = MeanWind(1.0, frm, kw.get("profile", "log"), kw.get("reference_height"), cfg)
-    # scale the reference speed so that the profile gives spd at h_ref (log profile: iterate)
+    ref = _reference_speed(spd, frm, h_ref, kw.get("profile", "log"), kw.get("reference_height"),
+                           cfg)
+    return Wind(speed=ref, direction_from=frm, ship=ship, config=cfg, **kw)
+
+
+WOD_CACHE = 64  # reference speeds kept per process (a campaign's or rl task's few winds)
+_REFERENCE_SPEEDS: dict = {}  # (config id, spd, frm, h_ref, profile, z_ref) -> (config, ref)
+
+
+def _reference_speed(spd, frm, h_ref, profile, reference_height, cfg):
+    """The reference speed of the mean-wind profile that gives ``spd`` at ``h_ref``: the
+    log profile by iteration (its u* and z0 move with the speed, Charnock), each step a
+    MeanWind.  Kept per process for each input (the same computation: the same bits; an
+    rl task's episodes share a few winds over the deck)."""
+    key = (id(cfg), spd, frm, h_ref, profile, reference_height)
+    got = _REFERENCE_SPEEDS.get(key)
+    if got is not None and got[0] is cfg:
+        return got[1]
+    probe = MeanWind(1.0, frm, profile, reference_height, cfg)
     ref = spd / max(probe.speed(h_ref), 1e-9)
     for _ in range(20):
-        probe = MeanWind(ref, frm, kw.get("profile", "log"), kw.get("reference_height"), cfg)
+        probe = MeanWind(ref, frm, profile, reference_height, cfg)
         got = probe.speed(h_ref)
         if got <= 0 or abs(got - spd) < 1e-10:
             break
         ref *= spd / got
-    return Wind(speed=ref, direction_from=frm, ship=ship, config=cfg, **kw)
+    if len(_REFERENCE_SPEEDS) >= WOD_CACHE:
+        _REFERENCE_SPEEDS.pop(next(iter(_REFERENCE_SPEEDS)))  # the oldest
+    _REFERENCE_SPEEDS[key] = (cfg, ref)  # (the config kept: its id is not reused meanwhile)
+    return ref
