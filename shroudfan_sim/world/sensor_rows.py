@@ -24,7 +24,8 @@ _POS, _QUAT = STATE.slice("position"), STATE.slice("quat")
 _GS = ENV.slice("ground")
 _GPOINT, _GNORMAL = GROUND.slice("point"), GROUND.slice("normal")
 
-ROW_BLOCK = 256  # normal draws a row's Generator gives at once (the same numbers in any blocks)
+ROW_BLOCK = 512  # normal draws a row's Generator gives at once (the same numbers in any blocks)
+ROW_BUFFER = 2**21  # at most this many draws buffered a sensor (fewer a row for many rows)
 # the values a measurement keeps, per sensor (a row of floats each)
 WIDTH = {"imu": 6, "range": 1, "fix": 3, "deck_relative": 7}
 
@@ -34,8 +35,9 @@ class RowNoise:
     the same numbers in the same order), drawn by the rows that sample, each from where it
     is.  A row with noise scale 0 draws nothing (zeros), as a Noise switched off."""
 
-    def __init__(self, n, stream, block=ROW_BLOCK):
-        self.stream, self.block = stream, int(block)
+    def __init__(self, n, stream, block=None):
+        self.stream = stream
+        self.block = int(block or max(64, min(ROW_BLOCK, ROW_BUFFER // max(int(n), 1))))
         self.rngs = [None] * n
         self.buf = np.zeros((n, self.block))
         self.pos = np.full(n, self.block, dtype=np.int64)  # (empty: the first take refills)
@@ -51,18 +53,17 @@ class RowNoise:
 
     def take(self, rows, count):
         """(len(rows), count) the next draws of each row (zeros where its noise is off)."""
-        p = self.pos[rows]
-        for j in np.flatnonzero((p + count > self.block) & self.on[rows]):
-            i = rows[j]
-            rest = self.buf[i, p[j]:].copy()
-            d = self.rngs[i].standard_normal(self.block - len(rest)) * self.scale[i]
-            self.buf[i, : len(rest)] = rest
-            self.buf[i, len(rest):] = d
-            self.pos[i] = p[j] = 0
-        on = self.on[rows]
-        z = self.buf[rows[:, None], np.where(on, p, 0)[:, None] + np.arange(count)]
-        z[~on] = 0.0
-        self.pos[rows] = np.where(on, p + count, 0)
+        n = len(rows)
+        need, keep = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
+        m = kern.draws_short(self.buf, self.pos, self.on, rows, count, need, keep)
+        if m:  # (those rows' rests moved to the front; the new draws after them, scaled)
+            need, keep = need[:m], keep[:m]
+            buf, rngs = self.buf, self.rngs
+            for i, k in zip(need.tolist(), keep.tolist()):
+                rngs[i].standard_normal(out=buf[i, k:])
+            kern.scale_draws(buf, need, keep, self.scale)
+        z = np.empty((n, count))
+        kern.take_draws(self.buf, self.pos, self.on, rows, count, z)
         return z
 
 
@@ -93,39 +94,31 @@ class _Rows:
     def tick(self, rows, t):
         """The rows among ``rows`` due at their times t: (their positions in rows, their dt
         since the last sample: one period for the first), their grids moved on (Sensor._tick)."""
-        due = np.flatnonzero(t >= self.k[rows] * self.period - sen.T_EPS)
-        r, td = rows[due], t[due]
-        last = self.last[r]
-        dt = np.where(np.isnan(last), self.period, td - last)
-        self.last[r] = td
-        self.k[r] = np.floor((td + sen.T_EPS) / self.period).astype(np.int64) + 1
-        return due, dt
+        n = len(rows)
+        due, dt = np.empty(n, dtype=np.int64), np.empty(n)
+        m = kern.tick_rows(self.k, self.last, rows, t, self.period, sen.T_EPS, due, dt)
+        return due[:m], dt[:m]
 
     def keep(self, r, t, values):
         """Hold the measurements ``values`` (len(r), WIDTH) of rows r sampled at t until their
         delivery at t + latency."""
-        slot = self.head[r] % self.cap
-        if np.isfinite(self.due_t[r, slot]).any():
+        if not kern.keep_rows(
+            self.due_t, self.stamp, self.value, self.head, r, t, self.latency, values
+        ):
             raise RuntimeError(f"{self.name}: more measurements pending than kept ({self.cap})")
-        self.due_t[r, slot] = t + self.latency
-        self.stamp[r, slot] = t
-        self.value[r, slot] = values
-        self.head[r] += 1
 
     def deliver(self, rows, t):
         """(positions in rows, sample stamps, values) of the latest measurement delivered by
         each row's time t, for the rows that have one; the delivered are let go."""
-        due = self.due_t[rows]
-        got = due <= (t + sen.T_EPS)[:, None]
-        has = np.flatnonzero(got.any(axis=1))
-        if not len(has):
-            return has, None, None
-        stamps = np.where(got, self.stamp[rows], -np.inf)
-        j = stamps[has].argmax(axis=1)
-        r = rows[has]
-        out = has, self.stamp[r, j], self.value[r, j]
-        self.due_t[rows] = np.where(got, np.inf, due)
-        return out
+        n = len(rows)
+        has, stamps = np.empty(n, dtype=np.int64), np.empty(n)
+        values = np.empty((n, self.value.shape[2]))
+        k = kern.deliver_rows(
+            self.due_t, self.stamp, self.value, rows, t, sen.T_EPS, has, stamps, values
+        )
+        if not k:
+            return has[:0], None, None
+        return has[:k], stamps[:k], values[:k]
 
 
 class SensorRows:
@@ -148,8 +141,12 @@ class SensorRows:
             cap = int(math.floor(s.latency / float(min_interval) + 1e-9)) + 2
             self.sensors[name] = _Rows(s, self.n, cap)
         self.active = [r for r in self.sensors.values() if r.enabled]
-        models = {"imu": self._imu, "range": self._range, "fix": self._fix,
-                  "deck_relative": self._deck}
+        models = {
+            "imu": self._imu,
+            "range": self._range,
+            "fix": self._fix,
+            "deck_relative": self._deck,
+        }
         self._models = [(r, models[r.name]) for r in self.active]
         self.bias_imu = np.zeros((self.n, 6))
         self.bias_range = np.zeros(self.n)
@@ -175,8 +172,9 @@ class SensorRows:
         s = self.sensors
         imu = s["imu"].s
         g = imu.gyro_b0 * s["imu"].noise.take(one, 3)
-        self.bias_imu[i] = np.concatenate([imu.accel_b0 * s["imu"].noise.take(one, 3), g],
-                                          axis=1)[0]
+        self.bias_imu[i] = np.concatenate([imu.accel_b0 * s["imu"].noise.take(one, 3), g], axis=1)[
+            0
+        ]
         self.bias_range[i] = s["range"].s.b0 * s["range"].noise.take(one, 1)[0, 0]
         for e, sr in ((self.e_fix, s["fix"]), (self.e_deck, s["deck_relative"])):
             e[i] = sr.s.error.sigma * sr.noise.take(one, 3)[0]  # (GaussMarkov's start)
@@ -195,68 +193,96 @@ class SensorRows:
         t = np.asarray(t, dtype=float)
         return {r.name: r.deliver(rows, t) for r in self.active}
 
+    def fix_to_enu(self, values):
+        """Local ENU rows (K, 3) m about the fix's origin of fix values (K, 3) (lat deg, lon
+        deg, h m: what ``deliver`` gives): each row the bits of world.sensors.geodetic_to_enu
+        of that row alone, whatever K."""
+        return sen.geodetic_rows_to_enu(values, self.sensors["fix"].s.frame)
+
     # -- the models, row by row as world.sensors' ------------------------------------------
     # each: the values (len(r), WIDTH) of rows r (their positions ``due`` in the inputs)
     def _imu(self, sr, r, due, dt, X, OUT, E, spot, spot_quat):
         imu = sr.s
         z = sr.noise.take(r, 12)
-        par = np.array([imu.accel_sigma, imu.gyro_sigma, 1.0, 0.0, 0.0])
-        f, w = sen.pair_rows(len(r))
-        bias = self.bias_imu[r]
-        for walk in (True, False):  # (Imu._par[2]: the walk when the row is noisy)
-            m = self.noisy[r] == walk
-            if m.any():
-                par[2] = float(walk)
-                b, fm, wm = bias[m], np.empty((m.sum(), 3)), np.empty((m.sum(), 3))
-                kern.imu_rows(X[due][m], OUT[due][m], self._masses[r][m], par, imu.accel_rw,
-                              imu.gyro_rw, dt[m], z[m], b, fm, wm)
-                bias[m], f[m], w[m] = b, fm, wm
-        self.bias_imu[r] = bias
+        par = np.array([imu.accel_sigma, imu.gyro_sigma, 0.0, 0.0, 0.0])
+        f, w = sen.pair_rows(len(r))  # (contiguous: one compiled signature for any K)
+        # (Imu._par[2], the walk, per row: when the row is noisy)
+        kern.imu_rows(
+            X,
+            OUT,
+            due,
+            r,
+            self._masses,
+            par,
+            self.noisy,
+            imu.accel_rw,
+            imu.gyro_rw,
+            dt,
+            z,
+            self.bias_imu,
+            f,
+            w,
+        )
         return np.concatenate([f, w], axis=1)
 
     def _range(self, sr, r, due, dt, X, OUT, E, spot, spot_quat):
         rng = sr.s
-        x, g = X[due], E[due][:, _GS]
+        x, g = X[due], E[due, _GS]
         d = np.empty(len(r))
-        kern.true_range(x[:, _POS], x[:, _QUAT], g[:, _GPOINT], g[:, _GNORMAL], rng.mount,
-                        0.5 * rng.field_of_view, rng.max_incidence, d)
-        noisy = self.noisy[r]
-        z = np.zeros((len(r), 1))
-        if noisy.any():
-            z[noisy] = sr.noise.take(r[noisy], 1)
-        for flag in (True, False):
-            m = noisy == flag
-            if m.any():
-                v = d[m]
-                kern.range_errors(v, flag, self.bias_range[r][m], rng.sigma, z[m],
-                                  rng.resolution, rng.range_min, rng.range_max)
-                d[m] = v
+        kern.true_range(
+            x[:, _POS],
+            x[:, _QUAT],
+            g[:, _GPOINT],
+            g[:, _GNORMAL],
+            rng.mount,
+            0.5 * rng.field_of_view,
+            rng.max_incidence,
+            d,
+        )
+        z = sr.noise.take(r, 1)  # (zeros where a row's noise is off: it draws none)
+        kern.range_errors_rows(
+            d,
+            r,
+            self.noisy,
+            self.bias_range,
+            rng.sigma,
+            z,
+            rng.resolution,
+            rng.range_min,
+            rng.range_max,
+        )
         return d[:, None]
 
     def _fix(self, sr, r, due, dt, X, OUT, E, spot, spot_quat):
         fix = sr.s
         enu = X[due][:, _POS][:, [1, 0, 2]] * np.array([1.0, 1.0, -1.0])  # frames.ned_to_enu
         noisy = np.flatnonzero(self.noisy[r])
-        if len(noisy):  # (Fix._measure: the Gauss-Markov step's draws, then the white ones)
+        if len(noisy) == len(r):  # (Fix._measure: the Gauss-Markov step's draws, then white)
+            e = self._gauss_markov(self.e_fix, r, fix.error, dt, sr.noise.take(r, 3))
+            enu = enu + e + fix.white_sigma * sr.noise.take(r, 3)
+        elif len(noisy):  # (the noisy rows only: the others draw nothing)
             rn = r[noisy]
             e = self._gauss_markov(self.e_fix, rn, fix.error, dt[noisy], sr.noise.take(rn, 3))
             enu[noisy] = enu[noisy] + e + fix.white_sigma * sr.noise.take(rn, 3)
-        out = np.empty((len(r), 3))
-        for j in range(len(r)):  # (row by row: the conversion's matrix product of one row)
-            lat, lon, alt = sen.enu_to_geodetic(enu[j : j + 1], fix.origin, fix._frame)
-            out[j] = lat[0], lon[0], alt[0]
-        return out
+        # (WGS-84 about the origin, compiled row by row: each row's bits as its own Fix's)
+        return sen.enu_rows_to_geodetic(enu, fix.frame)
 
     def _deck(self, sr, r, due, dt, X, OUT, E, spot, spot_quat):
         deck = sr.s
         pos, q = sen.DeckRelative.exact(X[due], spot[due], spot_quat[due])
         noisy = np.flatnonzero(self.noisy[r])
-        if len(noisy):  # (DeckRelative._measure: the Gauss-Markov step's draws, then six)
+        if len(noisy) == len(r):  # (DeckRelative._measure: the Gauss-Markov draws, then six)
+            e = self._gauss_markov(self.e_deck, r, deck.error, dt, sr.noise.take(r, 3))
+            kern.deck_errors(
+                pos, q, e, deck.position_sigma, deck.attitude_sigma, sr.noise.take(r, 6)
+            )
+        elif len(noisy):  # (the noisy rows only: the others draw nothing)
             rn = r[noisy]
             e = self._gauss_markov(self.e_deck, rn, deck.error, dt[noisy], sr.noise.take(rn, 3))
             p, qq = pos[noisy], q[noisy]
-            kern.deck_errors(p, qq, e, deck.position_sigma, deck.attitude_sigma,
-                             sr.noise.take(rn, 6))
+            kern.deck_errors(
+                p, qq, e, deck.position_sigma, deck.attitude_sigma, sr.noise.take(rn, 6)
+            )
             pos[noisy], q[noisy] = p, qq
         return np.concatenate([pos, q], axis=1)
 
@@ -265,7 +291,8 @@ class SensorRows:
         """Rows r of the Gauss-Markov errors ``e`` one step of their dt on (``gm``: the one
         vehicle's world.sensors.GaussMarkov, its sigma and tau; the same operations as its
         step on each row): their new errors (len(r), 3)."""
-        phi = np.array([math.exp(-d / gm.tau) for d in dt])  # (math.exp, as each row's own)
+        u, back = np.unique(dt, return_inverse=True)  # (the rows' few distinct dt)
+        phi = np.array([math.exp(-d / gm.tau) for d in u])[back]  # (math.exp, as each row's)
         drive = gm.sigma * np.sqrt(1.0 - phi * phi)[:, None]
         new = phi[:, None] * e[r] + drive * z
         e[r] = new

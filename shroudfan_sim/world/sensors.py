@@ -44,6 +44,7 @@ Sensors and outputs (per vehicle row):
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 from collections import deque
@@ -192,24 +193,42 @@ def _values(config):
 
 
 # --- WGS-84 geodetic <-> ECEF <-> local ENU -------------------------------------------------
+# Compiled row by row (sensor_kernels: explicit scalar arithmetic, no matrix product), so a
+# row's result is the same bits whatever the other rows of the call: a one-vehicle Fix and
+# world.sensor_rows' rows measure alike.
+def _rows3(a, b, c):
+    """Three (broadcast) arrays as contiguous (M, 3) float rows, and their common shape."""
+    a, b, c = (np.asarray(v, dtype=float) for v in (a, b, c))
+    if not a.shape == b.shape == c.shape:
+        a, b, c = np.broadcast_arrays(a, b, c)
+    rows = np.empty(a.shape + (3,))
+    rows[..., 0], rows[..., 1], rows[..., 2] = a, b, c
+    return rows.reshape(-1, 3), a.shape
+
+
+def _by_rows(kernel, v, *args):
+    """``kernel(rows, *args, out)`` of ``v`` (..., 3) as contiguous float rows (M, 3): out."""
+    rows = np.ascontiguousarray(np.asarray(v, dtype=float).reshape(-1, 3))
+    out = np.empty(rows.shape)
+    kernel(rows, *args, out)
+    return out
+
+
 def geodetic_to_ecef(lat, lon, h):
-    """ECEF (..., 3) m of geodetic latitude, longitude (rad) and ellipsoidal height (m)."""
-    lat, lon, h = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (lat, lon, h)))
-    s = np.sin(lat)
-    n = WGS84_A / np.sqrt(1.0 - WGS84_E2 * s * s)  # prime-vertical radius of curvature
-    c = (n + h) * np.cos(lat)
-    return np.stack([c * np.cos(lon), c * np.sin(lon), (n * (1.0 - WGS84_E2) + h) * s], -1)
+    """ECEF (..., 3) m of geodetic latitude, longitude (rad) and ellipsoidal height (m): the
+    prime-vertical radius of curvature N = a / sqrt(1 - e^2 sin^2 lat), then ((N + h) cos lat
+    cos lon, (N + h) cos lat sin lon, (N (1 - e^2) + h) sin lat) (compiled:
+    sensor_kernels.geodetic_to_ecef)."""
+    rows, shape = _rows3(lat, lon, h)
+    return _by_rows(kern.geodetic_to_ecef, rows, WGS84_A, WGS84_E2).reshape(shape + (3,))
 
 
 def ecef_to_geodetic(xyz):
     """(lat rad, lon rad, h m) of ECEF (..., 3) m: the exact closed form of Heikkinen (1982;
     Zhu, IEEE Trans. AES 30(3), 1994), valid everywhere outside the Earth's centre region
     (compiled: sensor_kernels.ecef_to_geodetic)."""
-    xyz = np.asarray(xyz, dtype=float)
-    rows = np.ascontiguousarray(xyz.reshape(-1, 3))
-    llh = np.empty(rows.shape)
-    kern.ecef_to_geodetic(rows, WGS84_A, WGS84_B, WGS84_E2, llh)
-    shape = xyz.shape[:-1]
+    shape = np.shape(xyz)[:-1]
+    llh = _by_rows(kern.ecef_to_geodetic, xyz, WGS84_A, WGS84_B, WGS84_E2)
     return llh[:, 0].reshape(shape), llh[:, 1].reshape(shape), llh[:, 2].reshape(shape)
 
 
@@ -219,36 +238,59 @@ def _enu_rotation(lat, lon):
     return np.array([[-so, co, 0.0], [-sl * co, -sl * so, cl], [cl * co, cl * so, sl]])
 
 
+@functools.lru_cache(maxsize=64)
+def _frame_of(lat_deg, lon_deg, h):
+    lat, lon = math.radians(lat_deg), math.radians(lon_deg)
+    ecef0, R = geodetic_to_ecef(lat, lon, h), _enu_rotation(lat, lon)
+    ecef0.flags.writeable = R.flags.writeable = False  # (shared: the cache's)
+    return ecef0, R
+
+
 def enu_frame(origin):
     """(ECEF (3,) of origin = (lat deg, lon deg, h m), its ECEF -> ENU matrix): what the ENU
-    conversions about one origin compute first (a sensor keeps it)."""
-    lat, lon = math.radians(origin[0]), math.radians(origin[1])
-    return geodetic_to_ecef(lat, lon, origin[2]), _enu_rotation(lat, lon)
+    conversions about one origin compute first (a sensor keeps it; read-only arrays, kept
+    for the last origins asked)."""
+    return _frame_of(float(origin[0]), float(origin[1]), float(origin[2]))
 
 
 def enu_to_ecef(enu, origin, frame=None):
     """ECEF (..., 3) of local ENU (..., 3) m about origin = (lat deg, lon deg, h m) (``frame``:
-    its enu_frame, if kept)."""
+    its enu_frame, if kept): p0 + R^T enu (compiled: sensor_kernels.enu_to_ecef)."""
     ecef0, R = enu_frame(origin) if frame is None else frame
-    return ecef0 + np.asarray(enu) @ R
+    return _by_rows(kern.enu_to_ecef, enu, ecef0, R).reshape(np.shape(enu))
 
 
 def ecef_to_enu(xyz, origin):
-    """Local ENU (..., 3) m about origin = (lat deg, lon deg, h m) of ECEF (..., 3)."""
-    lat, lon = math.radians(origin[0]), math.radians(origin[1])
-    d = np.asarray(xyz) - geodetic_to_ecef(lat, lon, origin[2])
-    return d @ _enu_rotation(lat, lon).T
+    """Local ENU (..., 3) m about origin = (lat deg, lon deg, h m) of ECEF (..., 3): R (p -
+    p0) (compiled: sensor_kernels.ecef_to_enu)."""
+    return _by_rows(kern.ecef_to_enu, xyz, *enu_frame(origin)).reshape(np.shape(xyz))
+
+
+def enu_rows_to_geodetic(enu, frame):
+    """Geodetic rows (M, 3) (lat deg, lon deg, h m) of local ENU rows (M, 3) m about the
+    origin of ``frame`` (its enu_frame): enu_to_ecef, then ecef_to_geodetic, in one
+    compiled call (sensor_kernels.enu_geodetic)."""
+    return _by_rows(kern.enu_geodetic, enu, *frame, WGS84_A, WGS84_B, WGS84_E2, False)
+
+
+def geodetic_rows_to_enu(llh, frame):
+    """Local ENU rows (M, 3) m about the origin of ``frame`` (its enu_frame) of geodetic rows
+    (M, 3) (lat deg, lon deg, h m): geodetic_to_ecef, then ecef_to_enu, in one compiled call
+    (sensor_kernels.enu_geodetic)."""
+    return _by_rows(kern.enu_geodetic, llh, *frame, WGS84_A, WGS84_B, WGS84_E2, True)
 
 
 def enu_to_geodetic(enu, origin, frame=None):
     """(lat deg, lon deg, h m) of local ENU (..., 3) m about origin (lat deg, lon deg, h m)."""
-    lat, lon, h = ecef_to_geodetic(enu_to_ecef(enu, origin, frame))
-    return np.degrees(lat), np.degrees(lon), h
+    shape = np.shape(enu)[:-1]
+    llh = enu_rows_to_geodetic(enu, enu_frame(origin) if frame is None else frame)
+    return tuple(np.ascontiguousarray(llh[:, k]).reshape(shape) for k in range(3))
 
 
 def geodetic_to_enu(lat, lon, h, origin):
     """Local ENU (..., 3) m about origin of geodetic (lat deg, lon deg, h m)."""
-    return ecef_to_enu(geodetic_to_ecef(np.radians(lat), np.radians(lon), h), origin)
+    rows, shape = _rows3(lat, lon, h)
+    return geodetic_rows_to_enu(rows, enu_frame(origin)).reshape(shape + (3,))
 
 
 # --- noise ----------------------------------------------------------------------------------
@@ -475,8 +517,22 @@ class Imu(Sensor):
         self._k = self._k_after(ts[-1])
         z = self.noise.take(12 * k).reshape(k, 12)
         f, w = pair_rows(k)
-        kern.imu_series(X, out, self._mass_rows(mass), self._par, self.accel_rw, self.gyro_rw,
-                        np.array(ts), t_prev, first, self.period, z, self.bias, f, w)
+        kern.imu_series(
+            X,
+            out,
+            self._mass_rows(mass),
+            self._par,
+            self.accel_rw,
+            self.gyro_rw,
+            np.array(ts),
+            t_prev,
+            first,
+            self.period,
+            z,
+            self.bias,
+            f,
+            w,
+        )
         lat = self.latency
         self._queue.extend([(t + lat, (t, f[j : j + 1], w[j : j + 1])) for j, t in enumerate(ts)])
 
@@ -523,15 +579,31 @@ class Range(Sensor):
         (compiled: sensor_kernels.true_range)."""
         g = E[:, _GS]
         r = np.empty(len(X))
-        kern.true_range(X[:, _POS], X[:, _QUAT], g[:, _GPOINT], g[:, _GNORMAL], self.mount,
-                        0.5 * self.field_of_view, self.max_incidence, r)
+        kern.true_range(
+            X[:, _POS],
+            X[:, _QUAT],
+            g[:, _GPOINT],
+            g[:, _GNORMAL],
+            self.mount,
+            0.5 * self.field_of_view,
+            self.max_incidence,
+            r,
+        )
         return r
 
     def _measure(self, t, dt, X, E):
         r = self.true_range(X, E)
         z = self.noise.take(1) if self.noisy else self._no_draws
-        kern.range_errors(r, self.noisy, self.bias, self.sigma, z, self.resolution,
-                          self.range_min, self.range_max)
+        kern.range_errors(
+            r,
+            self.noisy,
+            self.bias,
+            self.sigma,
+            z,
+            self.resolution,
+            self.range_min,
+            self.range_max,
+        )
         return (r,)
 
 
@@ -564,7 +636,7 @@ class Fix(Sensor):
         hw, vw = float(v["fix.horizontal_noise"]), float(v["fix.vertical_noise"])
         self.white_sigma = np.array([hw, hw, vw])
         self.variance = self.gm_sigma**2 + self.white_sigma**2 if self.noisy else np.zeros(3)
-        self._frame = enu_frame(self.origin)
+        self.frame = enu_frame(self.origin)  # (ECEF of the origin, ECEF -> ENU matrix)
 
     def _init_noise(self):
         self.error = GaussMarkov(self.noise, self.gm_sigma, self.tau, 3)
@@ -573,7 +645,7 @@ class Fix(Sensor):
         enu = X[:, _POS][:, [1, 0, 2]] * np.array([1.0, 1.0, -1.0])  # frames.ned_to_enu
         if self.noisy:
             enu = enu + self.error.step(dt) + self.white_sigma * self.noise.normal(3)
-        lat, lon, alt = enu_to_geodetic(enu, self.origin, self._frame)
+        lat, lon, alt = enu_to_geodetic(enu, self.origin, self.frame)
         return lat, lon, alt, np.repeat(self.variance[None], self.n, axis=0)
 
 
@@ -616,8 +688,9 @@ class DeckRelative(Sensor):
         pos, q = self.exact(X, deck_point_ned, deck_quat_ned)
         if self.noisy:  # Gauss-Markov + white position error, a white rotation of attitude
             e = self.error.step(dt)
-            kern.deck_errors(pos, q, e, self.position_sigma, self.attitude_sigma,
-                             self.noise.take(6))
+            kern.deck_errors(
+                pos, q, e, self.position_sigma, self.attitude_sigma, self.noise.take(6)
+            )
         return pos, q
 
 
