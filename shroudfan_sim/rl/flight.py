@@ -224,11 +224,8 @@ class BatchFlight:
                 ok = np.isfinite(v)
                 H[r, 6] = np.where(ok, v, np.where(v > 0, s["range"].range_max, 0.0))
                 H[r, 7] = ok
-            elif name == "fix":  # (back to ENU about the origin, row by row as a suite's)
-                origin = s["fix"].origin
-                for j, i in enumerate(r):
-                    lat, lon, alt = values[j : j + 1].T
-                    H[i, 8:11] = sensmod.geodetic_to_enu(lat, lon, alt, origin)[0]
+            elif name == "fix":  # (back to ENU about the origin: each row a suite's bits)
+                H[r, 8:11] = s.fix_to_enu(values)
             else:
                 H[r, lo:hi] = values
 
