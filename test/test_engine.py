@@ -214,3 +214,34 @@ def test_a_clamp_warning_is_one_short_line_however_large_the_value(vehicle):
     problems = c.set_controls(["collective"], [1e308])
     assert problems and "clamped" in problems[0] and "1e+308" in problems[0]
     assert len(problems[0]) < 80, problems[0]
+
+
+def test_the_health_of_a_batch_is_each_rows_own(vehicle):
+    # Engine.check of N rows (dynamics.check_batch) gives each row what the one-row check
+    # gives it: finite or not (state, total loads), its speed and rate bit for bit, absurd
+    # speeds and rates diverged, the non-finite rows put back from X_good, the others kept
+    from shroudfan_sim.model.slots import OUT, STATE
+
+    eng = Engine(vehicle, 1 / 400.0)
+    rng = np.random.default_rng(4)
+    X = rng.standard_normal((7, STATE.N)) * 3.0
+    OUTS = rng.standard_normal((7, OUT.N))
+    X[1, STATE.I.quat_x] = np.nan
+    OUTS[2, OUT.I.total_moment_M] = np.inf
+    X[3, STATE.I.velocity_u] = 2.0 * eng.speed_absurd
+    X[4, STATE.I.rates_r] = -2.0 * eng.rate_absurd
+    X[5, STATE.I.velocity_w] = 1e200  # its square overflows: an infinite speed
+    good = rng.standard_normal((7, STATE.N))
+    Xb, Ob = X.copy(), OUTS.copy()
+    h = eng.check(Xb, Ob, good)
+    for i in range(7):
+        Xi, Oi = X[i : i + 1].copy(), OUTS[i : i + 1].copy()
+        hi = eng.check(Xi, Oi, good[i : i + 1])
+        assert h.finite[i] == hi.finite[0] and h.diverged[i] == hi.diverged[0], i
+        assert h.speed[i] == hi.speed[0] and h.rate[i] == hi.rate[0], i
+        assert np.array_equal(Xb[i], Xi[0], equal_nan=True), i
+        assert np.array_equal(Ob[i], Oi[0], equal_nan=True), i
+    assert list(h.finite) == [True, False, False, True, True, True, True]
+    assert list(h.diverged) == [False, True, True, True, True, True, False]
+    assert np.array_equal(Xb[[1, 2]], good[[1, 2]]) and np.all(Ob[[1, 2]][:, :6] == 0.0)
+    assert np.array_equal(Xb[[0, 3, 4, 5, 6]], X[[0, 3, 4, 5, 6]])

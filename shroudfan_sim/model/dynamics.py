@@ -358,6 +358,15 @@ def state_check(x, out):
     return ok, math.sqrt(u * u + v * v + w * w), math.sqrt(p * p + q * q + r * r)
 
 
+@njit
+def check_batch(X, OUT, finite, speed, rate):
+    """state_check of every row into finite (bool), speed and rate (N,): the divergence
+    test of a batch in one compiled call (the arithmetic of state_check, row by row)."""
+    for i in range(X.shape[0]):
+        ok, sp, rt = state_check(X[i], OUT[i])
+        finite[i], speed[i], rate[i] = ok, sp, rt
+
+
 # --------------------------------------------------------------------------------------
 # batch drivers: leading dimension N, one set of equations with the scalar kernels above
 @njit

@@ -202,19 +202,16 @@ class Engine:
         return ok, sp, rt
 
     def check(self, X, OUT, X_good=None):
-        """Health of the rows (dynamics.state_check's figures; one compiled call for one row,
-        vectorised for more); with X_good the non-finite rows are restored from it."""
+        """Health of the rows (dynamics.state_check's figures, in one compiled call: a row's
+        scalars for one, dynamics.check_batch for more); with X_good the non-finite rows are
+        restored from it."""
         if len(X) == 1:  # (scalar arithmetic: numpy's per-call cost dominates one row)
             ok, sp, rt = self._check_one(X, OUT, X_good)
             div = not ok or sp > self.speed_absurd or rt > self.rate_absurd
             return Health(np.array([ok]), np.array([sp]), np.array([rt]), np.array([div]))
-        else:
-            finite = np.isfinite(X).all(axis=1) & np.isfinite(OUT[:, _FS]).all(axis=1)
-            u, v, w = X[:, _VEL].T
-            p, q, r = X[:, _RATES].T
-            with np.errstate(over="ignore", invalid="ignore"):
-                speed = np.sqrt(u * u + v * v + w * w)
-                rate = np.sqrt(p * p + q * q + r * r)
+        n = len(X)
+        finite, speed, rate = np.empty(n, dtype=bool), np.empty(n), np.empty(n)
+        dynamics.check_batch(X, OUT, finite, speed, rate)
         diverged = ~finite | (speed > self.speed_absurd) | (rate > self.rate_absurd)
         if X_good is not None and not finite.all():
             bad = ~finite
