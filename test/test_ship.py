@@ -329,3 +329,154 @@ def test_the_deck_kinematics_cross_product_is_numpys():
         b.flat[0] = np.inf
         a.flat[-1] = np.nan
         assert np.array_equal(_cross(a, b), np.cross(a, b), equal_nan=True)
+
+
+def test_the_spreading_table_is_made_once_per_exponent():
+    """spreading_cdf_inverse draws through one tabulated CDF per exponent (spreading_table,
+    cached): the trapezoidal CDF of cos^n on 2001 offsets, made once, read-only, and the
+    draws those of np.interp on the table made afresh, bit for bit."""
+    S.spreading_table.cache_clear()
+    u = np.random.default_rng(5).random(300)
+    for n in (2.0, 7.5):
+        mu = np.linspace(-0.5 * math.pi, 0.5 * math.pi, 2001)
+        pdf = np.cos(mu) ** n
+        cdf = np.concatenate([[0.0], np.cumsum(0.5 * (pdf[1:] + pdf[:-1]) * np.diff(mu))])
+        cdf /= cdf[-1]
+        first = S.spreading_cdf_inverse(u, n)
+        assert first.tobytes() == np.interp(u, cdf, mu).tobytes()
+        assert S.spreading_cdf_inverse(u, n).tobytes() == first.tobytes()
+        table_cdf, table_mu = S.spreading_table(n)
+        assert table_cdf.tobytes() == cdf.tobytes() and table_mu.tobytes() == mu.tobytes()
+        assert not table_cdf.flags.writeable and not table_mu.flags.writeable
+    info = S.spreading_table.cache_info()
+    assert info.misses == 2 and info.hits >= 4, info
+
+
+def _numpy_ship_arrays(ship, w, beta):
+    """The RAOs, beta, w_e and motion matrices as the numpy expressions of Ship.rao's
+    docstring form them (the constructor's form before ship_kernels)."""
+    c = ship.config
+    k = w * w / S.G
+    L, B, T = c["hull.length"], c["hull.beam"], c["hull.draft"]
+    cb, sb = np.cos(beta), np.sin(beta)
+    uL, uB = 0.5 * k * L * cb, 0.5 * k * B * sb
+    sL, sB = np.sinc(uL / math.pi), np.sinc(uB / math.pi)
+
+    def moment(x):
+        small = np.abs(x) < 1e-3
+        xs = np.where(small, 1.0, x)
+        return np.where(small, 1.0 - x * x / 10.0, 3.0 * (np.sin(xs) - xs * np.cos(xs)) / xs**3)
+
+    def second_order(we, period, zeta):
+        wn = 2.0 * math.pi / period
+        return wn * wn / (wn * wn - we * we + 2j * zeta * wn * we)
+
+    att = np.exp(-k * T)
+    we = w - w * w * ship.speed * np.cos(beta) / S.G
+    H3, H4, H5 = (
+        second_order(we, c[f"motion.{m}_period"], c[f"motion.{m}_damping"])
+        for m in ("heave", "roll", "pitch")
+    )
+    me = sL * sB * att
+    X = np.stack(
+        np.broadcast_arrays(
+            c["motion.surge_gain"] * (-1j) * cb * me,
+            c["motion.sway_gain"] * (-1j) * sb * me,
+            -me * H3,
+            (1j) * k * sb * moment(uB) * sL * c["motion.roll_wave_slope_factor"] * H4,
+            (-1j) * k * cb * moment(uL) * sB * att * H5,
+            c["motion.yaw_gain"] * (-1.0) * k * sb * cb * moment(uL) * sB * att,
+        )
+    ).astype(complex)
+    return X, we
+
+
+@pytest.mark.parametrize(
+    "kw",
+    [
+        dict(sea_state=4, speed=5.0, wave_from_relative=0.7, seed=3),
+        dict(sea_state=6, speed=12.0, heading=-2.0, wave_from_relative=2.9, seed=8),  # w_e < 0
+        dict(sea_state=2, speed=0.0, heading=3.0, seed=1, spreading_exponent=0.0),
+        dict(sea_state=5, speed=8.0, seed=2, components=100, spectrum="jonswap"),
+        dict(sea_state=9, speed=4.0, seed=4, position=(120.0, -35.0)),
+    ],
+)
+def test_the_constructor_gives_the_numpy_forms_bits(kw):
+    """Ship's compiled constructor (ship_kernels.ship_matrices, rao_rows) gives the numpy
+    expressions' bits: beta, w_e, the complex amplitudes and the motion matrices, and
+    Ship.rao on any grid."""
+    ship = S.Ship(**kw)
+    sea = ship.sea
+    beta = np.mod(sea.chi - ship.heading, 2.0 * math.pi)
+    X, we = _numpy_ship_arrays(ship, sea.omega, beta)
+    A = X * sea.amplitude
+    expect = {
+        "beta": beta,
+        "omega_e": we,
+        "complex_amplitude": A,
+        "_M0": np.concatenate([A.real, -A.imag], axis=1),
+        "_M1": np.concatenate([-A.imag * we, -A.real * we], axis=1),
+        "_M2": np.concatenate([-A.real * we**2, A.imag * we**2], axis=1),
+    }
+    for name, want in expect.items():
+        got = getattr(ship, name)
+        assert got.shape == want.shape and got.tobytes() == want.tobytes(), name
+    w = np.linspace(0.01, 4.0, 57)
+    for b in (math.pi, 0.3, np.linspace(-7.0, 7.0, 57), np.linspace(0.0, 6.0, 3)[:, None]):
+        want = _numpy_ship_arrays(ship, w, np.asarray(b, dtype=float))[0]
+        got = ship.rao(w, b)
+        assert got.shape == want.shape and got.tobytes() == want.tobytes(), b
+
+
+def test_kinematics_rows_is_the_scalar_kinematics_bit_for_bit():
+    """deck_state.kinematics_rows (the grid form's compiled rows) gives kinematics_scalar's
+    bits at each time, and the broadcast numpy kinematics' values to rounding."""
+    from shroudfan_sim.world import deck_state as D
+
+    rng = np.random.default_rng(11)
+    T = 40
+    Bd = rng.normal(size=(T, D.BODY.N)) * 3.0
+    Bd[:, D.BODY.slice("euler")] = rng.uniform(-3.0, 3.0, (T, 3))
+    lever = np.array([-12.0, 1.5, -4.0])
+    t = np.arange(T) * 0.1
+    rows = D.kinematics_rows(t, Bd, lever)
+    part = {n: Bd[:, D.BODY.slice(n)] for n in D.BODY.spans}
+    base = (part["position"], part["velocity"], part["acceleration"])
+    angles = (part["euler"], part["euler_rate"], part["euler_accel"])
+    broad = D.kinematics(t, *base, *angles, lever)
+    for j in range(T):
+        one = D.kinematics_scalar(
+            t[j], *(tuple(a[j]) for a in base), *(tuple(a[j]) for a in angles), tuple(lever)
+        )
+        for name in vars(one):
+            if name != "t":
+                got, want = getattr(rows, name)[j], getattr(one, name)
+                assert got.tobytes() == want.tobytes(), (j, name, got, want)
+    for name in vars(broad):
+        x, y = getattr(broad, name), getattr(rows, name)
+        assert np.allclose(x, y, rtol=0.0, atol=1e-13 * max(1.0, np.abs(x).max())), name
+
+
+def test_the_grid_motions_are_one_product_of_the_stacked_matrices(monkeypatch):
+    """On a grid the three motion matrices are one stacked (18, 2K) matrix (the direct
+    form's M0, M1, M2 are views of it) times the basis, in blocks of rows of fewer than 2^19
+    multiply-adds (OpenBLAS runs those on one thread): the three products' values to
+    rounding."""
+    ship = S.Ship(sea_state=6, speed=8.0, heading=0.3, seed=2)
+    t = 37.26 + np.arange(51) / 50.0
+    B = ship._basis(t, grid=True)
+    three = (B @ ship._M0.T, B @ ship._M1.T, B @ ship._M2.T)
+    for m in (ship._M0, ship._M1, ship._M2):
+        assert np.shares_memory(m, ship._M)
+    sizes, matmul = [], np.matmul
+
+    def counted(a, b, **kw):
+        sizes.append(a.shape[0] * a.shape[1] * b.shape[1])
+        return matmul(a, b, **kw)
+
+    monkeypatch.setattr(np, "matmul", counted)
+    grid = ship.motions(t, grid=True)
+    monkeypatch.undo()
+    assert sizes and max(sizes) < 2**19 and sum(sizes) == 51 * 18 * B.shape[1], sizes
+    for a, b in zip(three, grid):
+        assert a.shape == b.shape and np.max(np.abs(a - b)) < 1e-13 * np.max(np.abs(a))

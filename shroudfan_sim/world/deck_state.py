@@ -14,7 +14,39 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.frames import euler_to_dcm_batch
-from ..model.slots import GROUND
+from ..model.jit import njit
+from ..model.slots import GROUND, NED, Layout, group
+
+_EULER = ("phi", "theta", "psi")
+# the motion of a body's reference point and its 3-2-1 Euler angles, a row per time: what
+# kinematics_rows takes (kinematics' base_* and e, ed, edd)
+BODY = Layout(
+    "body motion",
+    [
+        group("position", "m", NED, "of the reference point, NED"),
+        group("velocity", "m/s", NED),
+        group("acceleration", "m/s^2", NED),
+        group("euler", "rad", _EULER, "3-2-1 Euler angles, body -> NED"),
+        group("euler_rate", "rad/s", _EULER),
+        group("euler_accel", "rad/s^2", _EULER),
+    ],
+)
+# a DeckState's arrays side by side, a row per time (kinematics_rows)
+POINT = Layout(
+    "deck point",
+    [
+        group("position", "m", NED),
+        group("velocity", "m/s", NED),
+        group("acceleration", "m/s^2", NED),
+        group("euler", "rad", _EULER),
+        group("euler_rate", "rad/s", _EULER),
+        group("quat", "1", ("w", "x", "y", "z"), "body -> NED"),
+        group("omega_body", "rad/s", ("p", "q", "r")),
+        group("omega_ned", "rad/s", NED),
+        group("normal", "1", NED, "into the deck"),
+        group("normal_rate", "1/s", NED),
+    ],
+)
 
 
 def _quat(phi, theta, psi):
@@ -176,3 +208,71 @@ def kinematics_scalar(t, bp, bv, ba, e, ed, edd, r):
         normal=np.array([R[0][2], R[1][2], R[2][2]]),
         normal_rate=np.array(rot((q, -p, 0.0))),
     )  # R (w x e_z)
+
+
+_rates_kernel = njit(_rates)  # (the same equations, compiled for kinematics_rows)
+_B_POS, _B_VEL, _B_ACC = (BODY.spans[n][0] for n in ("position", "velocity", "acceleration"))
+_B_E, _B_ED, _B_EDD = (BODY.spans[n][0] for n in ("euler", "euler_rate", "euler_accel"))
+_P_POS, _P_VEL, _P_ACC, _P_E, _P_ED, _P_Q, _P_WB, _P_WN, _P_N, _P_ND = (
+    POINT.spans[f.name][0] for f in POINT.fields
+)
+
+
+@njit
+def _point_rows(Bd, r, D):
+    """kinematics_scalar's equations row by row: the body motion rows Bd (T, BODY.N) and the
+    lever r (3,) (body FRD) -> the point's rows D (T, POINT.N)."""
+    x, y, z = r[0], r[1], r[2]
+    for j in range(Bd.shape[0]):
+        phi, th, psi = Bd[j, _B_E], Bd[j, _B_E + 1], Bd[j, _B_E + 2]
+        cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(th), math.sin(th)
+        cp, sp = math.cos(psi), math.sin(psi)
+        R00, R01, R02 = ct * cp, sf * st * cp - cf * sp, cf * st * cp + sf * sp
+        R10, R11, R12 = ct * sp, sf * st * sp + cf * cp, cf * st * sp - sf * cp
+        R20, R21, R22 = -st, sf * ct, cf * ct
+        ed = (Bd[j, _B_ED], Bd[j, _B_ED + 1], Bd[j, _B_ED + 2])
+        edd = (Bd[j, _B_EDD], Bd[j, _B_EDD + 1], Bd[j, _B_EDD + 2])
+        p, q, rr, pd, qd, rd = _rates_kernel(ed, edd, cf, sf, ct, st)
+        # w x r, w x (w x r), w' x r
+        a0, a1, a2 = q * z - rr * y, rr * x - p * z, p * y - q * x
+        b0, b1, b2 = q * a2 - rr * a1, rr * a0 - p * a2, p * a1 - q * a0
+        c0, c1, c2 = qd * z - rd * y, rd * x - pd * z, pd * y - qd * x
+        v0, v1, v2 = c0 + b0, c1 + b1, c2 + b2
+        D[j, _P_POS] = Bd[j, _B_POS] + (R00 * x + R01 * y + R02 * z)
+        D[j, _P_POS + 1] = Bd[j, _B_POS + 1] + (R10 * x + R11 * y + R12 * z)
+        D[j, _P_POS + 2] = Bd[j, _B_POS + 2] + (R20 * x + R21 * y + R22 * z)
+        D[j, _P_VEL] = Bd[j, _B_VEL] + (R00 * a0 + R01 * a1 + R02 * a2)
+        D[j, _P_VEL + 1] = Bd[j, _B_VEL + 1] + (R10 * a0 + R11 * a1 + R12 * a2)
+        D[j, _P_VEL + 2] = Bd[j, _B_VEL + 2] + (R20 * a0 + R21 * a1 + R22 * a2)
+        D[j, _P_ACC] = Bd[j, _B_ACC] + (R00 * v0 + R01 * v1 + R02 * v2)
+        D[j, _P_ACC + 1] = Bd[j, _B_ACC + 1] + (R10 * v0 + R11 * v1 + R12 * v2)
+        D[j, _P_ACC + 2] = Bd[j, _B_ACC + 2] + (R20 * v0 + R21 * v1 + R22 * v2)
+        for k in range(3):
+            D[j, _P_E + k] = Bd[j, _B_E + k]
+            D[j, _P_ED + k] = Bd[j, _B_ED + k]
+        # the quaternion of the Euler angles (_quat)
+        cr, sr = math.cos(0.5 * phi), math.sin(0.5 * phi)
+        cq, sq = math.cos(0.5 * th), math.sin(0.5 * th)
+        cy, sy = math.cos(0.5 * psi), math.sin(0.5 * psi)
+        D[j, _P_Q] = cr * cq * cy + sr * sq * sy
+        D[j, _P_Q + 1] = sr * cq * cy - cr * sq * sy
+        D[j, _P_Q + 2] = cr * sq * cy + sr * cq * sy
+        D[j, _P_Q + 3] = cr * cq * sy - sr * sq * cy
+        D[j, _P_WB], D[j, _P_WB + 1], D[j, _P_WB + 2] = p, q, rr
+        D[j, _P_WN] = R00 * p + R01 * q + R02 * rr
+        D[j, _P_WN + 1] = R10 * p + R11 * q + R12 * rr
+        D[j, _P_WN + 2] = R20 * p + R21 * q + R22 * rr
+        D[j, _P_N], D[j, _P_N + 1], D[j, _P_N + 2] = R02, R12, R22
+        D[j, _P_ND] = R00 * q + R01 * -p + R02 * 0.0  # R (w x e_z)
+        D[j, _P_ND + 1] = R10 * q + R11 * -p + R12 * 0.0
+        D[j, _P_ND + 2] = R20 * q + R21 * -p + R22 * 0.0
+
+
+def kinematics_rows(t, Bd, lever) -> DeckState:
+    """kinematics for T times at once from the body motion rows Bd (T, BODY.N), compiled
+    (model.jit): kinematics_scalar's equations a row at a time (to rounding those of the
+    broadcast numpy form, at a fraction of its cost for a chunk of 51 times).  The
+    DeckState's arrays are views of one (T, POINT.N) array."""
+    D = np.empty((Bd.shape[0], POINT.N))
+    _point_rows(Bd, np.ascontiguousarray(lever, dtype=float), D)
+    return DeckState(t=t, **{f.name: D[:, POINT.slice(f.name)] for f in POINT.fields})

@@ -31,9 +31,10 @@ FROM (like wind), an azimuth from north, clockwise.
 
 from __future__ import annotations
 
+import functools
 import math
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -54,7 +55,16 @@ from ..model.schema import (
     with_values,
     within,
 )
-from .deck_state import DeckState, kinematics, kinematics_scalar
+from .deck_state import BODY, DeckState, kinematics, kinematics_rows, kinematics_scalar
+from .ship_kernels import (
+    DOF,
+    MOTION,
+    RAO_PARAMETERS,
+    body_rows,
+    grid_basis,
+    rao_rows,
+    ship_matrices,
+)
 
 KNOT = 1852.0 / 3600.0  # m/s per knot (the international nautical mile, 1852 m, per hour)
 
@@ -127,9 +137,21 @@ class ShipConfig:
     tree: dict
     values: dict
     path: str | None = None
+    _rao: tuple | None = field(default=None, repr=False, compare=False)
 
     def __getitem__(self, key):
         return self.values[key]
+
+    def rao_parameters(self):
+        """(par, gains) of ship_kernels.rao_rows (made once): the RAO_PARAMETERS' values,
+        and surge_gain (-i), sway_gain (-i) as (re, im) each, then yaw_gain (-1)."""
+        if self._rao is None:
+            su, sw = self["motion.surge_gain"] * (-1j), self["motion.sway_gain"] * (-1j)
+            self._rao = (
+                np.array([float(self[name]) for name in RAO_PARAMETERS]),
+                np.array([su.real, su.imag, sw.real, sw.imag, self["motion.yaw_gain"] * (-1.0)]),
+            )
+        return self._rao
 
     def with_overrides(self, overrides: dict) -> "ShipConfig":
         """A copy with dotted keys replaced (values in the YAML's units), re-validated."""
@@ -191,10 +213,15 @@ def bretschneider(omega, hs, tp):
     S = 5/16 H_s^2 w_p^4 / w^5 exp(-5/4 (w_p/w)^4), w_p = 2 pi / T_p
     (Bretschneider 1959; ITTC 1978 two-parameter form; Fossen 2011 eq. 8.29); m0 = H_s^2/16."""
     w = np.asarray(omega, dtype=float)
-    wp = 2.0 * math.pi / tp
     with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
-        s = 5.0 / 16.0 * hs**2 * wp**4 / w**5 * np.exp(-1.25 * (wp / w) ** 4)
+        s = _bretschneider(w, hs, tp)
     return np.where(w > 0.0, s, 0.0)
+
+
+def _bretschneider(w, hs, tp):
+    """bretschneider's formula at frequencies w > 0 (make_seaway's)."""
+    wp = 2.0 * math.pi / tp
+    return 5.0 / 16.0 * hs**2 * wp**4 / w**5 * np.exp(-1.25 * (wp / w) ** 4)
 
 
 def jonswap(omega, hs, tp, gamma=3.3, sigma=(0.07, 0.09)):
@@ -227,48 +254,39 @@ def encounter_frequency(omega, speed, beta, g=G):
     """w_e = w - w^2 U cos(beta) / g (deep water; beta = pi head seas, 0 following;
     Lewis PNA vol. III ch. 8, Fossen 2011 eq. 8.70).  Signed: negative in following seas
     when the ship overtakes the waves."""
-    w = np.asarray(omega, dtype=float)
-    return w - w * w * speed * np.cos(beta) / g
+    return _encounter(np.asarray(omega, dtype=float), speed, np.cos(beta), g)
 
 
-def spreading_cdf_inverse(u, n):
-    """Direction offsets mu (rad) with density ~ cos^n(mu) on |mu| < pi/2 from uniforms u
-    (inverse of the tabulated CDF; ITTC cos^2 for n = 2).  n = 0 -> long-crested (mu = 0)."""
-    u = np.asarray(u, dtype=float)
-    if n <= 0.0:
-        return np.zeros_like(u)
+def _encounter(w, speed, cos_beta, g=G):
+    """encounter_frequency given cos(beta) (the Ship has it already)."""
+    return w - w * w * speed * cos_beta / g
+
+
+@functools.lru_cache(maxsize=64)
+def spreading_table(n):
+    """(cdf, mu): the cos^n spreading's CDF tabulated on 2001 offsets mu in [-pi/2, pi/2]
+    (trapezoidal rule, normalised to 1), computed once per exponent n (every seaway of that
+    spreading draws through the same table); read-only arrays."""
     mu = np.linspace(-0.5 * math.pi, 0.5 * math.pi, 2001)
     pdf = np.cos(mu) ** n
     cdf = np.concatenate([[0.0], np.cumsum(0.5 * (pdf[1:] + pdf[:-1]) * np.diff(mu))])
     cdf /= cdf[-1]
-    return np.interp(u, cdf, mu)
+    cdf.flags.writeable = mu.flags.writeable = False
+    return cdf, mu
+
+
+def spreading_cdf_inverse(u, n):
+    """Direction offsets mu (rad) with density ~ cos^n(mu) on |mu| < pi/2 from uniforms u
+    (inverse of the tabulated CDF, spreading_table; ITTC cos^2 for n = 2).  n = 0 ->
+    long-crested (mu = 0)."""
+    u = np.asarray(u, dtype=float)
+    if n <= 0.0:
+        return np.zeros_like(u)
+    return np.interp(u, *spreading_table(float(n)))
 
 
 # ----------------------------------------------------------------------------------------
 # the ship
-
-DOF = ("surge", "sway", "heave", "roll", "pitch", "yaw")
-
-
-def _second_order(we, period, zeta):
-    """H(w_e) = w_n^2 / (w_n^2 - w_e^2 + 2 i zeta w_n w_e): a restored mode driven at the
-    encounter frequency (Lewis PNA vol. III ch. 8).  Evaluated at the signed w_e it is the
-    conjugate for negative w_e, as a real system must be."""
-    wn = 2.0 * math.pi / period
-    return wn * wn / (wn * wn - we * we + 2j * zeta * wn * we)
-
-
-def _sinc(x):
-    return np.sinc(np.asarray(x) / math.pi)  # sin(x)/x
-
-
-def _moment_factor(x):
-    """3 (sin x - x cos x) / x^3: the first moment of cos(k x) over a rectangle, normalised by
-    its second moment of area (-> 1 as x -> 0); the length-averaged wave slope."""
-    x = np.asarray(x, dtype=float)
-    small = np.abs(x) < 1e-3
-    xs = np.where(small, 1.0, x)
-    return np.where(small, 1.0 - x * x / 10.0, 3.0 * (np.sin(xs) - xs * np.cos(xs)) / xs**3)
 
 
 @dataclass
@@ -309,14 +327,24 @@ class Seaway:
         return _spectrum(self.spectrum, omega, self.hs, self.tp, self.config or default_config())
 
 
-def _spectrum(kind, omega, hs, tp, cfg):
+def _spectrum(kind, omega, hs, tp, cfg, positive=False):
+    """S(w) of the spectrum ``kind`` (``positive``: every w > 0)."""
     if kind == "bretschneider":
-        return bretschneider(omega, hs, tp)
+        return _bretschneider(omega, hs, tp) if positive else bretschneider(omega, hs, tp)
     if kind == "jonswap":
         return jonswap(
             omega, hs, tp, cfg["spectrum.jonswap_gamma"], tuple(cfg["spectrum.jonswap_sigma"])
         )
     raise ValueError(f"spectrum must be 'bretschneider' or 'jonswap', got {kind!r}")
+
+
+@functools.lru_cache(maxsize=64)
+def _band_edges(lo, hi, n):
+    """np.linspace(lo, hi, n), once per band (a sea state's bands are the same every seed);
+    read-only."""
+    edges = np.linspace(lo, hi, n)
+    edges.flags.writeable = False
+    return edges
 
 
 def make_seaway(
@@ -346,12 +374,13 @@ def make_seaway(
     rng = np.random.Generator(np.random.PCG64(int(seed)))
     wp = 2.0 * math.pi / tp
     lo, hi = cfg["spectrum.frequency_range"]
-    edges = np.linspace(lo * wp, hi * wp, n + 1)
+    edges = _band_edges(lo * wp, hi * wp, n + 1)
     dw = edges[1] - edges[0]
-    omega = edges[:-1] + rng.random(n) * dw
-    phase = rng.random(n) * 2.0 * math.pi
-    mu = spreading_cdf_inverse(rng.random(n), s)
-    amp = np.sqrt(2.0 * _spectrum(spectrum, omega, hs, tp, cfg) * dw)
+    u = rng.random(3 * n)  # (the three draws of n in one: the same numbers)
+    omega = edges[:-1] + u[:n] * dw
+    phase = u[n : 2 * n] * 2.0 * math.pi
+    mu = spreading_cdf_inverse(u[2 * n :], s)
+    amp = np.sqrt(2.0 * _spectrum(spectrum, omega, hs, tp, cfg, positive=True) * dw)
     chi = np.mod(wave_from + math.pi + mu, 2.0 * math.pi)  # travel direction
     return Seaway(
         hs=float(hs),
@@ -367,6 +396,33 @@ def make_seaway(
         seed=int(seed),
         config=cfg,
     )
+
+
+_PRODUCT = 2**19  # multiply-adds of a product OpenBLAS runs on one thread: below it
+
+
+def _on_grid(t, grid):
+    """Whether ``grid`` asks for the grid form and t (float array) is one: 1-D, more than two
+    times, evenly spaced (else ValueError)."""
+    if not (grid and t.ndim == 1 and len(t) > 2):
+        return False
+    d = np.diff(t)
+    if np.ptp(d) > 1e-9 * abs(d[0]) + 1e-12:
+        raise ValueError("a grid of times is evenly spaced")
+    return True
+
+
+_GRID_KERNELS_LOADED = False
+
+
+def _load_grid_kernels(ship):
+    """The grid form's kernels compiled (or loaded from numba's cache: 10 ms) with the first
+    ship of a process, not with its first chunk: the nodes' warm-up (scenarios/warmup.py)
+    builds ships but asks for no grid, and what the rl tasks compile after it would be left
+    to their first reset."""
+    global _GRID_KERNELS_LOADED
+    _GRID_KERNELS_LOADED = True
+    ship.spot(np.arange(3) * 0.02, grid=True)
 
 
 class Ship:
@@ -410,7 +466,7 @@ class Ship:
         self.heading = float(heading)
         if wave_from is None:
             wave_from = heading + wave_from_relative  # head seas (0) come from the bow
-        self.wave_from = float(np.mod(wave_from, 2.0 * math.pi))
+        self.wave_from = float(wave_from) % (2.0 * math.pi)  # (numpy's mod: the same bits)
         self.sea = make_seaway(
             hs, tp, self.wave_from, seed, spectrum, components, spreading_exponent, cfg
         )
@@ -419,24 +475,35 @@ class Ship:
             raise ValueError("spot lever arm must be 3 finite numbers (m, body FRD)")
         self.position0 = np.asarray(position, dtype=float)
         sea = self.sea
-        self.beta = np.mod(sea.chi - self.heading, 2.0 * math.pi)  # relative travel direction
-        self.omega_e = encounter_frequency(sea.omega, self.speed, self.beta)
-        # phase at the c.g.'s mean position: eps - k (n0 cos chi + e0 sin chi)
-        self.phase_e = sea.phase - sea.k * (
-            self.position0[0] * np.cos(sea.chi) + self.position0[1] * np.sin(sea.chi)
-        )
-        X = self.rao(sea.omega, self.beta)  # (6, N) complex
-        A = X * sea.amplitude  # complex amplitudes
-        # eta_j(t) = Re sum A_jk exp(i th_k) = sum Re(A) cos th - Im(A) sin th, th = w_e t + eps
-        we = self.omega_e
-        self._M0 = np.concatenate([A.real, -A.imag], axis=1)  # (6, 2N)
-        self._M1 = np.concatenate([-A.imag * we, -A.real * we], axis=1)  # d/dt
-        self._M2 = np.concatenate([-A.real * we**2, A.imag * we**2], axis=1)
+        # the relative travel directions beta, encounter frequencies w_e, complex amplitudes
+        # A = X a (X = rao(sea.omega, beta)) and the matrix M of the motions, their rates and
+        # accelerations (MOTION.N, 2N): ship_kernels.ship_matrices; the direct form's
+        # products take M0, M1, M2 (6, 2N) each, the grid's one of M (_grid_motions)
+        K = len(sea.omega)
+        self.beta, self.omega_e = np.empty(K), np.empty(K)
+        A = np.empty((len(DOF), K), dtype=complex)
+        self._M = M = np.empty((MOTION.N, 2 * K))
+        ship_matrices(
+            sea.omega, sea.k, sea.chi, sea.amplitude, self.heading, self.speed,
+            *cfg.rao_parameters(), self.beta, self.omega_e, A, M,
+        )  # fmt: skip
+        self._M0, self._M1, self._M2 = (M[MOTION.slice(n)] for n in ("eta", "rate", "accel"))
+        self._MT = M.T  # (2N, 18): the grid's product
+        # phase at the c.g.'s mean position: eps - k (n0 cos chi + e0 sin chi) (eps itself, a
+        # copy, at the origin: the same bits)
+        if self.position0[0] == 0.0 and self.position0[1] == 0.0:
+            self.phase_e = sea.phase.copy()
+        else:
+            self.phase_e = sea.phase - sea.k * (
+                self.position0[0] * np.cos(sea.chi) + self.position0[1] * np.sin(sea.chi)
+            )
         self.complex_amplitude = A
         self._cg_height = float(cfg["hull.cg_height"])
         c, s_ = math.cos(self.heading), math.sin(self.heading)
         self._Rpsi = np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]])
         self._track = np.array([c, s_, 0.0]) * self.speed
+        if not _GRID_KERNELS_LOADED:
+            _load_grid_kernels(self)
 
     def hangar_roof_height(self):
         """Height of the hangar roof above the mean sea surface (m), at the ship's mean
@@ -461,46 +528,33 @@ class Ship:
         second-order H(w_e).  Surge/sway follow the averaged horizontal particle displacement
         -i zeta along the travel direction, yaw its along-ship gradient.
         """
-        c = self.config
         w = np.asarray(omega, dtype=float)
         b = np.asarray(beta, dtype=float)
-        k = w * w / G
-        L, B, T = c["hull.length"], c["hull.beam"], c["hull.draft"]
         cb, sb = np.cos(b), np.sin(b)
-        uL, uB = 0.5 * k * L * cb, 0.5 * k * B * sb
-        sL, sB = _sinc(uL), _sinc(uB)
-        att = np.exp(-k * T)
-        we = encounter_frequency(w, self.speed, b)
-        H3 = _second_order(we, c["motion.heave_period"], c["motion.heave_damping"])
-        H4 = _second_order(we, c["motion.roll_period"], c["motion.roll_damping"])
-        H5 = _second_order(we, c["motion.pitch_period"], c["motion.pitch_damping"])
-        mean_elev = sL * sB * att
-        surge = c["motion.surge_gain"] * (-1j) * cb * mean_elev
-        sway = c["motion.sway_gain"] * (-1j) * sb * mean_elev
-        heave = -mean_elev * H3
-        pitch = (-1j) * k * cb * _moment_factor(uL) * sB * att * H5
-        roll = (1j) * k * sb * _moment_factor(uB) * sL * c["motion.roll_wave_slope_factor"] * H4
-        yaw = c["motion.yaw_gain"] * (-1.0) * k * sb * cb * _moment_factor(uL) * sB * att
-        return np.stack(np.broadcast_arrays(surge, sway, heave, roll, pitch, yaw)).astype(complex)
+        k, cb, sb, we = np.broadcast_arrays(w * w / G, cb, sb, _encounter(w, self.speed, cb))
+        flat = (np.ascontiguousarray(a, dtype=float).reshape(-1) for a in (k, cb, sb, we))
+        return self._rao(*flat).reshape((len(DOF),) + k.shape)
+
+    def _rao(self, k, cb, sb, we):
+        """rao's (6, n) from k, cos(beta), sin(beta) and w_e (n each, contiguous; the
+        constructor has them already): ship_kernels.rao_rows."""
+        X = np.empty((len(DOF), len(k)), dtype=complex)
+        rao_rows(k, cb, sb, we, *self.config.rao_parameters(), X)
+        return X
 
     # -- motions -------------------------------------------------------------------------
     def _basis(self, t, grid=False):
         """(cos, sin) of every component's encounter phase at t, (..., 2K).  ``grid``: t is
         an evenly spaced 1-D array (a chunk of control times), and the phasors e^(i theta)
-        are taken exactly at t[0] and for one step, the rest by repeated rotation: within a
-        few n eps of the direct values for n times (test_ship), where the direct form costs a
-        chunk of 51 times 52,000 sines and cosines (rl/tasks.py)."""
+        are taken exactly at t[0] and for one step, the rest by repeated rotation (compiled:
+        ship_kernels.grid_basis): within a few n eps of the direct values for n times
+        (test_ship), where the direct form costs a chunk of 51 times 52,000 sines and cosines
+        (rl/tasks.py)."""
         t = np.asarray(t, dtype=float)
-        if grid and t.ndim == 1 and len(t) > 2:
-            d = np.diff(t)
-            if np.ptp(d) > 1e-9 * abs(d[0]) + 1e-12:
-                raise ValueError("a grid of times is evenly spaced")
-            z = np.empty((len(t), len(self.omega_e)), dtype=complex)
-            z[0] = np.exp(1j * (t[0] * self.omega_e + self.phase_e))  # (cos, sin: the same bits)
-            step = np.exp(1j * (d[0] * self.omega_e))
-            for j in range(1, len(t)):
-                np.multiply(z[j - 1], step, out=z[j])
-            return np.concatenate([z.real, z.imag], axis=-1)
+        if _on_grid(t, grid):
+            B = np.empty((len(t), 2 * len(self.omega_e)))
+            grid_basis(float(t[0]), float(t[1] - t[0]), self.omega_e, self.phase_e, B)
+            return B
         th = t[..., None] * self.omega_e + self.phase_e
         c, s = np.cos(th), np.sin(th)
         return np.concatenate([c, s], axis=-1)
@@ -508,9 +562,26 @@ class Ship:
     def motions(self, t, grid=False):
         """(eta, eta_dot, eta_ddot): the six motions (surge, sway, heave [m], roll, pitch,
         yaw [rad]) about the mean track and their derivatives, shape (..., 6) (``grid``:
-        _basis')."""
+        _basis', the three in one product, _grid_motions)."""
+        t = np.asarray(t, dtype=float)
+        if _on_grid(t, grid):
+            Y = self._grid_motions(t)
+            return tuple(Y[:, MOTION.slice(name)] for name in ("eta", "rate", "accel"))
         b = self._basis(t, grid)
         return b @ self._M0.T, b @ self._M1.T, b @ self._M2.T
+
+    def _grid_motions(self, t):
+        """The motions on a grid of times (_on_grid), (T, MOTION.N): the basis times the
+        stacked (M0, M1, M2), in blocks of rows of fewer than 2^19 multiply-adds each:
+        OpenBLAS spreads a larger product over threads (its threshold), and one of
+        51 x 18 x 1024 took 1-4 times as long on these two busy cores as two blocks of rows
+        (90 us), its threads spinning on beside the batch's own."""
+        B = self._basis(t, True)
+        Y = np.empty((len(t), MOTION.N))
+        rows = max(1, (_PRODUCT - 1) // (MOTION.N * B.shape[1]))
+        for a in range(0, len(t), rows):
+            np.matmul(B[a : a + rows], self._MT, out=Y[a : a + rows])
+        return Y
 
     def wave_elevation(self, t):
         """Wave elevation (m, up) at the c.g.'s mean position moving with the ship."""
@@ -521,6 +592,20 @@ class Ship:
         """DeckState of the ship-fixed point ``lever`` (body FRD from the c.g., m) at t
         (``grid``: t evenly spaced, _basis')."""
         t = np.asarray(t, dtype=float)
+        if _on_grid(t, grid):
+            t = np.ascontiguousarray(t)  # (the kernels' one signature)
+            Bd = np.empty((len(t), BODY.N))
+            body_rows(
+                t,
+                self._grid_motions(t),
+                self._cg_height,
+                self.position0[0],
+                self.position0[1],
+                self.speed,
+                self.heading,
+                Bd,
+            )
+            return kinematics_rows(t, Bd, lever)
         eta, etad, etadd = self.motions(t, grid)
         if t.ndim == 0:
             return self._state_scalar(t, eta, etad, etadd, lever)
@@ -530,9 +615,7 @@ class Ship:
         base_acc = etadd[..., :3] @ self._Rpsi.T
         e = eta[..., 3:].copy()
         e[..., 2] += self.heading
-        return kinematics(
-            t, base_pos, base_vel, base_acc, e, etad[..., 3:], etadd[..., 3:], lever
-        )
+        return kinematics(t, base_pos, base_vel, base_acc, e, etad[..., 3:], etadd[..., 3:], lever)
 
     def _state_scalar(self, t, eta, etad, etadd, lever):
         tf = float(t)
