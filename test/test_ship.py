@@ -480,3 +480,29 @@ def test_the_grid_motions_are_one_product_of_the_stacked_matrices(monkeypatch):
     assert sizes and max(sizes) < 2**19 and sum(sizes) == 51 * 18 * B.shape[1], sizes
     for a, b in zip(three, grid):
         assert a.shape == b.shape and np.max(np.abs(a - b)) < 1e-13 * np.max(np.abs(a))
+
+
+def test_the_grid_kernels_take_one_signature_whatever_the_times():
+    """The grid form's kernels are compiled for one signature: read-only, strided or integer
+    times (a landing's frozen chunk times, a slice) and a read-only lever compile nothing
+    new (the nodes' warm-up compiles that one: test_warmup)."""
+    from shroudfan_sim.model import jit
+    from shroudfan_sim.world import ship_kernels as K
+    from shroudfan_sim.world.deck_state import _point_rows
+
+    if not jit.ENABLED:
+        pytest.skip("the kernels run as plain Python (SHROUDFAN_NO_JIT)")
+    ship = S.Ship(sea_state=4, seed=1)
+    frozen = np.arange(51) * 0.02
+    frozen.flags.writeable = False
+    lever = np.array([-10.0, 0.5, -3.0])
+    lever.flags.writeable = False
+    ship.spot(np.arange(51) * 0.02, grid=True)
+    ship.rao(np.linspace(0.1, 2.0, 5), np.broadcast_to(math.pi, (5,)))
+    kernels = (K.grid_basis, K.body_rows, K.rao_rows, _point_rows)
+    before = [len(k.signatures) for k in kernels]
+    for t in (frozen, (np.arange(102) * 0.01)[::2], np.arange(51)):
+        ship.spot(t, grid=True)
+        ship.state(t, lever, grid=True)
+    ship.rao(np.linspace(0.1, 2.0, 5), np.broadcast_to(math.pi, (5,)))
+    assert [len(k.signatures) for k in kernels] == before == [1, 1, 1, 1]

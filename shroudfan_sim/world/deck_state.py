@@ -274,5 +274,5 @@ def kinematics_rows(t, Bd, lever) -> DeckState:
     broadcast numpy form, at a fraction of its cost for a chunk of 51 times).  The
     DeckState's arrays are views of one (T, POINT.N) array."""
     D = np.empty((Bd.shape[0], POINT.N))
-    _point_rows(Bd, np.ascontiguousarray(lever, dtype=float), D)
+    _point_rows(Bd, np.array(lever, dtype=float), D)  # (a writable copy: one signature)
     return DeckState(t=t, **{f.name: D[:, POINT.slice(f.name)] for f in POINT.fields})

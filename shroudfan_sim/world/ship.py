@@ -532,7 +532,7 @@ class Ship:
         b = np.asarray(beta, dtype=float)
         cb, sb = np.cos(b), np.sin(b)
         k, cb, sb, we = np.broadcast_arrays(w * w / G, cb, sb, _encounter(w, self.speed, cb))
-        flat = (np.ascontiguousarray(a, dtype=float).reshape(-1) for a in (k, cb, sb, we))
+        flat = (np.array(a, dtype=float).reshape(-1) for a in (k, cb, sb, we))  # (copies)
         return self._rao(*flat).reshape((len(DOF),) + k.shape)
 
     def _rao(self, k, cb, sb, we):
@@ -593,7 +593,7 @@ class Ship:
         (``grid``: t evenly spaced, _basis')."""
         t = np.asarray(t, dtype=float)
         if _on_grid(t, grid):
-            t = np.ascontiguousarray(t)  # (the kernels' one signature)
+            t = t.copy()  # (contiguous and writable: the kernels' one signature)
             Bd = np.empty((len(t), BODY.N))
             body_rows(
                 t,
