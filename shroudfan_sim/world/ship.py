@@ -575,7 +575,8 @@ class Ship:
         stacked (M0, M1, M2), in blocks of rows of fewer than 2^19 multiply-adds each:
         OpenBLAS spreads a larger product over threads (its threshold), and one of
         51 x 18 x 1024 took 1-4 times as long on these two busy cores as two blocks of rows
-        (90 us), its threads spinning on beside the batch's own."""
+        (90 us), its threads spinning on beside the batch's own: the rl landing task at
+        N = 1,024 made 9,400-9,600 env-steps/s with it, 14,000-14,700 with the blocks."""
         B = self._basis(t, True)
         Y = np.empty((len(t), MOTION.N))
         rows = max(1, (_PRODUCT - 1) // (MOTION.N * B.shape[1]))
