@@ -126,7 +126,11 @@ class Listener:
         self.ex.add_node(self.node)
         self.msgs = {}
 
-    def listen(self, msg_type, topic, qos=50):
+    def listen(self, msg_type, topic, qos=1000):
+        """Keep every message of ``topic``: a reader that falls behind by more than its
+        depth (KEEP_LAST) loses the oldest, and a test process starved by a loaded machine
+        falls behind a node publishing at 100-400 Hz by hundreds (the tests that compare
+        stamps or count messages want them all)."""
         self.msgs[topic] = []
         self.node.create_subscription(
             msg_type, topic, lambda m, t=topic: self.msgs[t].append(m), qos

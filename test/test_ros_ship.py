@@ -347,10 +347,12 @@ def test_sim_node_rides_the_deck_of_ship_node():
         out_sim, out_ship = stop(sim_proc), stop(ship_proc)
     assert len(lis.msgs["deck_pose"]) > 200, out_ship[-2000:]
     # one pose per state, stamped as its odom: the deck of t for the period from t (from the
-    # first odom the listener heard: discovery of each topic takes its own moment)
+    # first odom the listener heard: discovery of each topic takes its own moment; to the
+    # last: a pose sent for the period the listener stopped in has its odom after it)
     odom_stamps = {stamp(m) for m in lis.msgs["odom"]}
-    heard = min(odom_stamps)
-    assert {stamp(m) for m in lis.msgs["deck_pose"] if stamp(m) >= heard} <= odom_stamps
+    heard, last = min(odom_stamps), max(odom_stamps)
+    poses = {stamp(m) for m in lis.msgs["deck_pose"] if heard <= stamp(m) <= last}
+    assert len(poses) > 200 and poses <= odom_stamps, sorted(poses - odom_stamps)[:5]
 
     # sim_node accepted the poses: no deck rejection after the first second
     counts = []
