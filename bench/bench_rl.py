@@ -149,7 +149,8 @@ def kernel_on_task_rows(task, n, observe, period, actions):
     for _ in range(3):
         X, E, out = f.X.copy(), f.E.copy(), f.OUT.copy()
         t0 = time.perf_counter()
-        dynamics.step_batch_parallel(X, f.U.copy(), E, P, f.engine.dt, f.sub, out)
+        dynamics.step_batch_parallel(X, f.U.copy(), E, P, f.engine.dt, f.sub, out,
+                                     dynamics.parallel_blocks(n))
         best = min(best, time.perf_counter() - t0)
     print(f"kernel on the task's rows, N = {n}, actions {actions}: "
           f"{n * f.sub / best:,.0f} vehicle-steps/s, {stalled:.0%} of the rows with stalled "

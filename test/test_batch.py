@@ -49,10 +49,13 @@ def test_batched_equals_looped(vehicle):
     # stepping: batch, looped and parallel agree bit for bit
     Xa, Ea = X.copy(), E.copy()
     vehicle.step_batch(Xa, U, Ea, 0.0025, 20)
-    Xp, Ep = X.copy(), E.copy()
-    OUTp = np.zeros((len(X), dynamics.NOUT))
-    dynamics.step_batch_parallel(Xp, U, Ep, vehicle.P, 0.0025, 20, OUTp)
-    assert np.array_equal(Xa, Xp)
+    # the parallel driver with one block a row, the engine's blocks and blocks of unequal
+    # rows (7 for 40: the rows of a block share its scratch, as step_batch's rows do)
+    for blocks in (0, dynamics.parallel_blocks(len(X)), 7, 1):
+        Xp, Ep = X.copy(), E.copy()
+        OUTp = np.zeros((len(X), dynamics.NOUT))
+        dynamics.step_batch_parallel(Xp, U, Ep, vehicle.P, 0.0025, 20, OUTp, blocks)
+        assert np.array_equal(Xa, Xp), blocks
     for i in range(len(X)):
         xi, ei = X[i : i + 1].copy(), E[i : i + 1].copy()
         vehicle.step_batch(xi, U[i : i + 1], ei, 0.0025, 20)

@@ -22,7 +22,7 @@ from .contact import contact_loads, update_anchors
 from .frames import dcm_from_quat, quat_from_euler
 from .ground import NGROUND, plane_geometry, tau_of
 from .hull import hull_loads
-from .jit import njit, njit_parallel, prange
+from .jit import get_num_threads, njit, njit_parallel, prange
 from .params import PI
 from .blades import element_table
 from .rotors import NROT_OUT, rotor_system_into
@@ -418,11 +418,27 @@ def step_sampled(X, U, E, P, dt, sub, nsteps, OUT, at, n_at, XS, OS, HS):
     HS[n_at, 0], HS[n_at, 1], HS[n_at, 2] = 1.0 if ok else 0.0, sp, rt
 
 
+PARALLEL_BLOCKS = 8  # blocks of rows per thread (each block's scratch allocated once)
+
+
+def parallel_blocks(n):
+    """The blocks of step_batch_parallel for n rows: PARALLEL_BLOCKS per thread of numba's
+    pool (its thread count read here: inside the kernel it would keep it from the cache)."""
+    return max(1, min(int(n), PARALLEL_BLOCKS * get_num_threads()))
+
+
 @njit_parallel
-def step_batch_parallel(X, U, E, P, dt, nsteps, OUT):
-    """step_batch with the vehicles spread over the cores (same kernels, same results)."""
-    for i in prange(X.shape[0]):
+def step_batch_parallel(X, U, E, P, dt, nsteps, OUT, blocks=0):
+    """step_batch with the vehicles spread over the cores (same kernels, same results): the
+    rows in ``blocks`` blocks (parallel_blocks; 0: one a row), each with its own scratch and
+    element table as step_batch reuses its one for every row (a vehicle writes every scratch
+    slot before it reads it), so that a call of one step does not allocate and fill them per
+    row."""
+    n = X.shape[0]
+    nb = n if blocks <= 0 else min(n, blocks)
+    for b in prange(nb):
         work = np.zeros((7, NWORK))
         T = element_table(P)
-        for _ in range(nsteps):
-            _rk4(X[i], U[i], E[i], P, dt, OUT[i], work, T)
+        for i in range(b * n // nb, (b + 1) * n // nb):
+            for _ in range(nsteps):
+                _rk4(X[i], U[i], E[i], P, dt, OUT[i], work, T)

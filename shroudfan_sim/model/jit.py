@@ -65,5 +65,10 @@ def njit_parallel(fn):
 
 if _numba is None:
     prange = range
+
+    def get_num_threads():
+        return 1
+
 else:
     prange = _numba.prange
+    get_num_threads = _numba.get_num_threads

@@ -190,8 +190,12 @@ class Engine:
         X_good = X.copy()
         m = self.substeps
         # looked up at each call (a test wraps dynamics.step_batch to see who steps)
-        kernel = dynamics.step_batch_parallel if self.parallel else dynamics.step_batch
-        kernel(X, U, E, self.P, self.dt / m if m > 1 else self.dt, n * m, OUT)
+        h = self.dt / m if m > 1 else self.dt
+        if self.parallel:
+            dynamics.step_batch_parallel(X, U, E, self.P, h, n * m, OUT,
+                                         dynamics.parallel_blocks(len(X)))
+        else:
+            dynamics.step_batch(X, U, E, self.P, h, n * m, OUT)
         return n, X_good
 
     def _check_one(self, X, OUT, X_good=None):
