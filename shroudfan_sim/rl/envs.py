@@ -107,20 +107,20 @@ class ShroudfanVectorEnv(VectorEnv):
                 raise RuntimeError("autoreset disabled: reset the ended sub-environments first")
             resetting = np.zeros(n, dtype=bool)
         live = np.flatnonzero(~resetting)
-        row_info = [None] * n
+        row_info = {}  # the rows whose step has an info
         if live.size:
             obs, r, te, tr, info = self.flight.step_rows(live, actions[live])
             self._obs[live], rew[live], term[live], trunc[live] = obs, r, te, tr
-            for j, i in enumerate(live):
-                row_info[i] = info[j]
+            row_info = {int(live[j]): x for j, x in enumerate(info) if x}
         ended = term | trunc
         same = self.autoreset_mode == AutoresetMode.SAME_STEP
-        for i in live:
+        told = set(row_info) | (set(live[ended[live]].tolist()) if same else set())
+        for i in sorted(told):  # (in row order, as a loop over the live rows adds them)
             if same and ended[i]:  # (SyncVectorEnv: the step's info in final_info only)
-                final = {"final_obs": self._obs[i].copy(), "final_info": row_info[i] or {}}
-                infos = self._add_info(infos, final, int(i))
-            elif row_info[i]:
-                infos = self._add_info(infos, row_info[i], int(i))
+                final = {"final_obs": self._obs[i].copy(), "final_info": row_info.get(i) or {}}
+                infos = self._add_info(infos, final, i)
+            else:
+                infos = self._add_info(infos, row_info[i], i)
         rows = np.flatnonzero(resetting | (ended if same else False))
         if rows.size:
             self._obs[rows] = self.flight.reset_rows(rows)
