@@ -306,9 +306,12 @@ def _demo():
 def _rl_batch(veh):
     """The kernels of the rl package's batch (rl/flight.py; not imported here: it stands above
     the scenarios), as it runs from 64 sub-environments: its rows spread over the cores
-    (Engine(parallel=True): dynamics.step_batch_parallel) and each row's sensors on its own
-    clock (world.sensor_rows.SensorRows); two rows of a hover (a kernel's signature is the
-    arrays' types, not their length)."""
+    (Engine(parallel=True): dynamics.step_batch_parallel), each row's sensors on its own
+    clock (world.sensor_rows.SensorRows) and the deck landing's spot motion on a grid of
+    control times (world.ship Ship.spot(t, grid=True)); two rows of a hover (a kernel's
+    signature is the arrays' types, not their length)."""
+    landing.environment(landing.LandingCase(), landing.load_config(), np.arange(51) * 0.02,
+                        grid=True)
     core = SimCore(veh, command_timeout=0.0)
     X, U, E, OUT = (np.repeat(a, 2, axis=0) for a in (core.X, core.U[None], core.E, core.OUT))
     engine = Engine(veh, core.dt, parallel=True)

@@ -412,19 +412,6 @@ def _on_grid(t, grid):
     return True
 
 
-_GRID_KERNELS_LOADED = False
-
-
-def _load_grid_kernels(ship):
-    """The grid form's kernels compiled (or loaded from numba's cache: 10 ms) with the first
-    ship of a process, not with its first chunk: the nodes' warm-up (scenarios/warmup.py)
-    builds ships but asks for no grid, and what the rl tasks compile after it would be left
-    to their first reset."""
-    global _GRID_KERNELS_LOADED
-    _GRID_KERNELS_LOADED = True
-    ship.spot(np.arange(3) * 0.02, grid=True)
-
-
 class Ship:
     """A frigate advancing through a seaway; motions from linear RAOs.
 
@@ -502,8 +489,6 @@ class Ship:
         c, s_ = math.cos(self.heading), math.sin(self.heading)
         self._Rpsi = np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]])
         self._track = np.array([c, s_, 0.0]) * self.speed
-        if not _GRID_KERNELS_LOADED:
-            _load_grid_kernels(self)
 
     def hangar_roof_height(self):
         """Height of the hangar roof above the mean sea surface (m), at the ship's mean
