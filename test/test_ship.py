@@ -428,9 +428,9 @@ def test_the_constructor_gives_the_numpy_forms_bits(kw):
         assert got.shape == want.shape and got.tobytes() == want.tobytes(), b
 
 
-def test_kinematics_rows_is_the_scalar_kinematics_bit_for_bit():
-    """deck_state.kinematics_rows (the grid form's compiled rows) gives kinematics_scalar's
-    bits at each time, and the broadcast numpy kinematics' values to rounding."""
+def test_kinematics_rows_is_the_broadcast_kinematics():
+    """deck_state.kinematics_rows (the compiled rows of the grid form and of a single time)
+    gives the broadcast numpy kinematics' values to rounding, every field."""
     from shroudfan_sim.world import deck_state as D
 
     rng = np.random.default_rng(11)
@@ -444,16 +444,10 @@ def test_kinematics_rows_is_the_scalar_kinematics_bit_for_bit():
     base = (part["position"], part["velocity"], part["acceleration"])
     angles = (part["euler"], part["euler_rate"], part["euler_accel"])
     broad = D.kinematics(t, *base, *angles, lever)
-    for j in range(T):
-        one = D.kinematics_scalar(
-            t[j], *(tuple(a[j]) for a in base), *(tuple(a[j]) for a in angles), tuple(lever)
-        )
-        for name in vars(one):
-            if name != "t":
-                got, want = getattr(rows, name)[j], getattr(one, name)
-                assert got.tobytes() == want.tobytes(), (j, name, got, want)
+    assert set(vars(broad)) == set(vars(rows))
     for name in vars(broad):
         x, y = getattr(broad, name), getattr(rows, name)
+        assert x.shape == y.shape, name
         assert np.allclose(x, y, rtol=0.0, atol=1e-13 * max(1.0, np.abs(x).max())), name
 
 

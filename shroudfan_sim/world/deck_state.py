@@ -166,50 +166,6 @@ def kinematics(t, base_pos, base_vel, base_acc, e, ed, edd, lever):
     )
 
 
-def kinematics_scalar(t, bp, bv, ba, e, ed, edd, r):
-    """kinematics for one time with plain floats (the per-step path: ~10x cheaper than the
-    broadcast numpy version for a single t; same equations)."""
-    phi, th, psi = e
-    cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(th), math.sin(th)
-    cp, sp = math.cos(psi), math.sin(psi)
-    R = (
-        (ct * cp, sf * st * cp - cf * sp, cf * st * cp + sf * sp),
-        (ct * sp, sf * st * sp + cf * cp, cf * st * sp - sf * cp),
-        (-st, sf * ct, cf * ct),
-    )
-    p, q, rr, pd, qd, rd = _rates(ed, edd, cf, sf, ct, st)
-    x, y, z = r
-
-    def cross(a1, a2, a3, b1, b2, b3):
-        return a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1
-
-    def rot(v):
-        return tuple(R[i][0] * v[0] + R[i][1] * v[1] + R[i][2] * v[2] for i in range(3))
-
-    wxr = cross(p, q, rr, x, y, z)
-    wxwxr = cross(p, q, rr, *wxr)
-    wdxr = cross(pd, qd, rd, x, y, z)
-    Rr, Rw, Ra = (
-        rot((x, y, z)),
-        rot(wxr),
-        rot((wdxr[0] + wxwxr[0], wdxr[1] + wxwxr[1], wdxr[2] + wxwxr[2])),
-    )
-    ea = np.array(e, dtype=float)
-    return DeckState(
-        t=np.asarray(t, dtype=float),
-        position=np.array([bp[i] + Rr[i] for i in range(3)]),
-        velocity=np.array([bv[i] + Rw[i] for i in range(3)]),
-        acceleration=np.array([ba[i] + Ra[i] for i in range(3)]),
-        euler=ea,
-        euler_rate=np.array(ed, dtype=float),
-        quat=_quat(ea[0], ea[1], ea[2]),
-        omega_body=np.array([p, q, rr]),
-        omega_ned=np.array(rot((p, q, rr))),
-        normal=np.array([R[0][2], R[1][2], R[2][2]]),
-        normal_rate=np.array(rot((q, -p, 0.0))),
-    )  # R (w x e_z)
-
-
 _rates_kernel = njit(_rates)  # (the same equations, compiled for kinematics_rows)
 _B_POS, _B_VEL, _B_ACC = (BODY.spans[n][0] for n in ("position", "velocity", "acceleration"))
 _B_E, _B_ED, _B_EDD = (BODY.spans[n][0] for n in ("euler", "euler_rate", "euler_accel"))
@@ -220,8 +176,8 @@ _P_POS, _P_VEL, _P_ACC, _P_E, _P_ED, _P_Q, _P_WB, _P_WN, _P_N, _P_ND = (
 
 @njit
 def _point_rows(Bd, r, D):
-    """kinematics_scalar's equations row by row: the body motion rows Bd (T, BODY.N) and the
-    lever r (3,) (body FRD) -> the point's rows D (T, POINT.N)."""
+    """kinematics' equations row by row in scalar arithmetic: the body motion rows Bd
+    (T, BODY.N) and the lever r (3,) (body FRD) -> the point's rows D (T, POINT.N)."""
     x, y, z = r[0], r[1], r[2]
     for j in range(Bd.shape[0]):
         phi, th, psi = Bd[j, _B_E], Bd[j, _B_E + 1], Bd[j, _B_E + 2]
@@ -270,8 +226,8 @@ def _point_rows(Bd, r, D):
 
 def kinematics_rows(t, Bd, lever) -> DeckState:
     """kinematics for T times at once from the body motion rows Bd (T, BODY.N), compiled
-    (model.jit): kinematics_scalar's equations a row at a time (to rounding those of the
-    broadcast numpy form, at a fraction of its cost for a chunk of 51 times).  The
+    (model.jit): its equations a row at a time (to rounding those of the broadcast numpy
+    form, at a fraction of its cost for a chunk of 51 times or for one time).  The
     DeckState's arrays are views of one (T, POINT.N) array."""
     D = np.empty((Bd.shape[0], POINT.N))
     _point_rows(Bd, np.array(lever, dtype=float), D)  # (a writable copy: one signature)

@@ -55,7 +55,7 @@ from ..model.schema import (
     with_values,
     within,
 )
-from .deck_state import BODY, DeckState, kinematics, kinematics_rows, kinematics_scalar
+from .deck_state import BODY, DeckState, kinematics, kinematics_rows
 from .ship_kernels import (
     DOF,
     MOTION,
@@ -604,21 +604,18 @@ class Ship:
         return kinematics(t, base_pos, base_vel, base_acc, e, etad[..., 3:], etadd[..., 3:], lever)
 
     def _state_scalar(self, t, eta, etad, etadd, lever):
-        tf = float(t)
-        c, s_ = math.cos(self.heading), math.sin(self.heading)
-        U = self.speed
-        bp = (
-            self.position0[0] + U * c * tf + c * eta[0] - s_ * eta[1],
-            self.position0[1] + U * s_ * tf + s_ * eta[0] + c * eta[1],
-            -self._cg_height + eta[2],
-        )
-        bv = (U * c + c * etad[0] - s_ * etad[1], U * s_ + s_ * etad[0] + c * etad[1], etad[2])
-        ba = (c * etadd[0] - s_ * etadd[1], s_ * etadd[0] + c * etadd[1], etadd[2])
-        e = (float(eta[3]), float(eta[4]), float(eta[5]) + self.heading)
-        r = tuple(float(x) for x in np.asarray(lever, dtype=float))
-        return kinematics_scalar(
-            t, bp, bv, ba, e, tuple(etad[3:].tolist()), tuple(etadd[3:].tolist()), r
-        )
+        """state() at one time t: the grid form's compiled rows (ship_kernels.body_rows,
+        deck_state.kinematics_rows) for a single row, their fields that row."""
+        Y = np.empty((1, MOTION.N))
+        for name, v in zip(("eta", "rate", "accel"), (eta, etad, etadd)):
+            Y[0, MOTION.slice(name)] = v
+        Bd = np.empty((1, BODY.N))
+        body_rows(
+            t.reshape(1), Y, self._cg_height, self.position0[0], self.position0[1],
+            self.speed, self.heading, Bd,
+        )  # fmt: skip
+        rows = kinematics_rows(t, Bd, lever)
+        return DeckState(t=t, **{k: v[0] for k, v in vars(rows).items() if k != "t"})
 
     def spot(self, t, grid=False) -> DeckState:
         """DeckState of the landing spot (``grid``: t evenly spaced, _basis')."""

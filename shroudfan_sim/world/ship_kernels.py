@@ -194,8 +194,8 @@ def grid_basis(t0, dt, we, ph, B):
 @njit
 def body_rows(t, Y, cg_height, n0, e0, U, psi, Bd):
     """The c.g.'s motion rows (deck_state.BODY) at the times t from the motion rows Y
-    (T, MOTION.N): Ship._state_scalar's equations (the mean track plus the surge, sway, heave
-    rotated by the heading psi; roll, pitch, psi + yaw) a row at a time."""
+    (T, MOTION.N): the mean track plus the surge, sway, heave rotated by the heading psi;
+    roll, pitch, psi + yaw; a row at a time (Ship.state's grid form and its single time)."""
     c, s_ = math.cos(psi), math.sin(psi)
     for j in range(t.shape[0]):
         tf = t[j]
